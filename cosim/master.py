@@ -204,7 +204,7 @@ class OutputReader:
 
     def get(self, out: np.ndarray | None = None) -> np.ndarray:
         o = self.values if out is None else out
-        np.take(self._src, self._idx, out=o)
+        self._src.take(self._idx, out=o)       # the method: np.take's dispatch costs ~1 µs a call
         return o
 
 

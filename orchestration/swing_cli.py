@@ -107,10 +107,13 @@ def cmd_swing(a) -> int:
             raise UsageError(f"--fmu {text}: use COMPONENT=PATH, e.g. --fmu ball_flight=other_ball.fmu")
         check_fmu_file(path, comp)          # file-level checks before anything runs (FMULoadError)
         sources[comp] = path
+    if a.exhaustive and a.ball_position is not None:
+        raise UsageError("--exhaustive chooses how the strike search runs, and --ball-position skips the search: "
+                         "give one of them")
     # the log path is checked (and reserved) before anything runs
     log = check_log_path(a.log, a.force) if a.log else new_log_path(default_log_dir())
     try:
-        res = drive(overrides, a.ball_position, log, fmu_sources=sources)
+        res = drive(overrides, a.ball_position, log, fmu_sources=sources, exhaustive=a.exhaustive)
     except DriveError as e:
         raise UsageError(str(e)) from None
     except FMUError as e:
@@ -202,6 +205,9 @@ def add_swing_commands(sub) -> None:
     p.add_argument("--params", metavar="FILE", help="parameter file: SSP .ssv or TOML ([component] name = value)")
     p.add_argument("--ball-position", type=vector(3, "ball position X,Y,Z (m)", -5, 5), default=None,
                    help="tee the ball here (m, global frame) instead of searching")
+    p.add_argument("--exhaustive", action="store_true",
+                   help="strike search: evaluate every legal candidate (the paper's method) instead of a coarse "
+                        "pass refined around its best peaks")
     p.add_argument("--fmu", action="append", metavar="COMPONENT=PATH",
                    help="swap a component's FMU, e.g. --fmu ball_flight=other_ball.fmu (repeatable)")
     p.add_argument("--log", metavar="PATH", help="MCAP log file (default: a new logs/swing-<time>-<pid>.mcap; "

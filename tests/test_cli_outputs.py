@@ -77,3 +77,22 @@ def test_no_legal_ball_position_advice_points_the_right_way(tmp_path, hub, way):
     enough = round(hub + sign * (d + 0.01), 4)
     r = golfsim(tmp_path, "swing", "--json", "--set", f"golfer.hub_height={enough}")
     assert r.code == 0, r.err
+
+
+def test_exhaustive_search_evaluates_every_candidate_and_strikes_the_same_ball(tmp_path):
+    """``--exhaustive`` is the paper's search (every legal candidate evaluated); the default coarse
+    pass + refinement must find the same best candidate (issue 7), so the two drives strike the ball
+    at the same place and carry it the same distance."""
+    fast = golfsim(tmp_path, "swing", "--json", "--log", str(tmp_path / "fast.mcap"))
+    full = golfsim(tmp_path, "swing", "--json", "--exhaustive", "--log", str(tmp_path / "full.mcap"))
+    assert fast.code == 0 and full.code == 0, (fast.err, full.err)
+    a, b = fast.json, full.json
+    assert b["n_evaluated"] == b["n_candidates"] > a["n_evaluated"]
+    # the same candidate: the same swing, so the ball position and carry agree to rounding (1e-9)
+    assert a["ball_position_m"] == pytest.approx(b["ball_position_m"], abs=1e-9)
+    assert a["carry_m"] == pytest.approx(b["carry_m"], rel=1e-9)
+
+
+def test_exhaustive_with_a_placed_ball_is_refused(tmp_path):
+    r = golfsim(tmp_path, "swing", "--exhaustive", "--ball-position", "0,0.04,1.2")
+    r.one_line_error("--exhaustive", "--ball-position")
