@@ -201,11 +201,3 @@ class SampleRecorder(Observer):
         while j < len(ev) and ev[j][0] <= self.n and ev[j][1].time <= until + 1e-12:
             observer.on_event(ev[j][1])
             j += 1
-
-    def times(self, k: int) -> np.ndarray:
-        """Sample times of component k."""
-        return self._t[: self.n][self._k[: self.n] == k].copy()
-
-    def samples(self, k: int) -> np.ndarray:
-        """Samples of component k (rows in time order)."""
-        return self._bufs[k][: self._rows[k]].copy()

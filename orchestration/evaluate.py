@@ -60,7 +60,6 @@ class LaunchEvaluator:
         self.r_impact = self.master.outputs("impact", IMPACT_OUT)
         self.r_flight = self.master.outputs("ball_flight", FLIGHT_OUT)
         self._launch_r = {n: 0.0 for n in vec("launch_r")}
-        self.n_evaluations = 0
 
     def set_impact_parameters(self, params: dict) -> None:
         """New clubhead data for the impact FMU (reset and re-initialised with them)."""
@@ -88,7 +87,6 @@ class LaunchEvaluator:
         m.set_parameters("ball_flight", lr)
         m.initialize(["ball_flight"], start_time=0.0, notify=False)
         fly_to_landing(m, step=FLIGHT_HORIZON_S)
-        self.n_evaluations += 1
         return self.r_flight.get()
 
     def evaluate(self, head_r, head_v, head_w, head_R, ball_r, contact=(0.0, 0.0)) -> dict:
