@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
+from collections.abc import Sequence
 from typing import Callable
 
 
@@ -54,3 +56,36 @@ def integer(lo: int, hi: int, what: str) -> Callable:
 def tcp_port(text: str) -> int:
     """A TCP port number, 1..65535 (0: let the system choose)."""
     return integer(0, 65535, "TCP port (0: any free port)")(text)
+
+
+_NEGATIVE = re.compile(r"-\.?\d")
+
+
+def join_negative_values(parser: argparse.ArgumentParser, argv: Sequence[str]) -> list[str]:
+    """``--ball-position -0.2,0.1,1.3`` as ``--ball-position=-0.2,0.1,1.3``: argparse takes a value that
+    starts with '-' and is not a plain negative number (a vector, e.g.) for an option and stops with
+    "expected one argument". Only options of ``parser`` (and its subcommands) that take one value are
+    joined with a following token that starts like a negative number."""
+    takes_value: set[str] = set()
+    todo = [parser]
+    while todo:
+        p = todo.pop()
+        for act in p._actions:
+            if isinstance(act, argparse._SubParsersAction):
+                todo.extend(act.choices.values())
+            elif act.option_strings and act.nargs is None:
+                takes_value.update(act.option_strings)
+    out: list[str] = []
+    it = iter(argv)
+    for tok in it:
+        if tok in takes_value:
+            nxt = next(it, None)
+            if nxt is None:
+                out.append(tok)
+            elif _NEGATIVE.match(nxt):
+                out.append(f"{tok}={nxt}")
+            else:
+                out += [tok, nxt]
+        else:
+            out.append(tok)
+    return out

@@ -211,7 +211,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"golfsim: error: a command module cannot be imported ({e}); the installation is broken: "
               "reinstall golfsim", file=sys.stderr)
         return 1
-    a = ap.parse_args(argv)
+    from .argtypes import join_negative_values
+    a = ap.parse_args(join_negative_values(ap, sys.argv[1:] if argv is None else argv))
     if not getattr(a, "func", None):
         ap.print_help(sys.stderr)
         return 2
