@@ -96,3 +96,12 @@ def test_exhaustive_search_evaluates_every_candidate_and_strikes_the_same_ball(t
 def test_exhaustive_with_a_placed_ball_is_refused(tmp_path):
     r = golfsim(tmp_path, "swing", "--exhaustive", "--ball-position", "0,0.04,1.2")
     r.one_line_error("--exhaustive", "--ball-position")
+
+
+def test_a_vector_that_starts_negative_is_a_value_not_an_option(tmp_path):
+    """argparse would take "-3,0,0" for an option ("expected one argument"): the CLI joins it with its
+    option. A head wind (-X) must then shorten the carry against still air (physics, not parsing)."""
+    still = golfsim(tmp_path, "flight", "--json")
+    head = golfsim(tmp_path, "flight", "--json", "--wind", "-5,0,0")
+    assert still.code == 0 and head.code == 0, head.err
+    assert head.json["carry_m"] < still.json["carry_m"] - 5.0

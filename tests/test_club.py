@@ -311,7 +311,8 @@ def test_condensed_interface_matches_the_full_system():
 def test_fmu_energy_is_conserved_with_the_grip_fixed(fmu_path):
     """Grip fixed, shaft horizontal, released undeformed under gravity; damping and drag off: the
     club oscillates in bending and twist, kinetic + gravity + strain energy stays constant."""
-    c = ClubFMU(fmu_path("club"), damping_beta=0.0, drag_area=0.0)
+    # init_static = 0: released undeformed (the default, 2, starts it in the static equilibrium: no motion)
+    c = ClubFMU(fmu_path("club"), damping_beta=0.0, drag_area=0.0, init_static=0)
     try:
         c.grip(r=(0.0, 1.5, 0.0), R=np.eye(3))
         c.initialize(0.0)
@@ -593,8 +594,9 @@ def test_fmu_refuses_invalid_cross_parameters_at_initialization(fmu_path, params
 def test_fmu_outputs_match_the_kernel_and_the_grip_follows_its_inputs(fmu_path):
     """Drive the FMU with the prescribed swing: the grip is re-anchored each step, so after a step
     the outputs are those of the kernel at the integrated grip pose, and the interface quantities
-    agree with the condensed kernel."""
-    c = ClubFMU(fmu_path("club"))
+    agree with the condensed kernel (the kernel is evaluated at the FMU's shaft state: undeformed at the
+    start with init_static = 0)."""
+    c = ClubFMU(fmu_path("club"), init_static=0)
     k = Kernel()
     try:
         h = 0.002

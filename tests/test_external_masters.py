@@ -57,8 +57,9 @@ def test_libcosim_runs_our_fmus_as_our_jacobi_master(tmp_path):
 def test_crosscheck_converges_to_the_monolithic_reference(tmp_path):
     """Both masters against golf_mono at the reference's low point: libcosim's Jacobi converges at
     first order (halving the step halves the error: ratio 2 +- 0.4), ours (Gauss-Seidel, interface
-    inertia, input derivatives) is 0.1 %-accurate already at 0.4 ms; the step libcosim needs for
-    0.1 % lies between 20 and 60 us (measured 36 us with 4 steps, docs/external_masters.md)."""
+    inertia, input derivatives) is 0.1 %-accurate already at 0.4 ms, so the step libcosim needs for
+    0.1 % is more than 10x smaller than ours (how much smaller depends on the swing: 36 us on the
+    swing before issue 9, see docs/external_masters.md for the default's)."""
     s = cc.crosscheck(steps=(1e-4, 5e-5), out_dir=tmp_path, ours_steps=(4e-4, 2e-4), reference_step=1e-4,
                        workaround=False)
     lc = {r["step_s"]: r for r in s["results"] if r["master"].startswith("libcosim")}
@@ -67,7 +68,7 @@ def test_crosscheck_converges_to_the_monolithic_reference(tmp_path):
     assert 1.6 < ratio < 2.4
     assert lc[1e-4]["max_speed_error_mps"] / lc[5e-5]["max_speed_error_mps"] == pytest.approx(2.0, rel=0.2)
     assert abs(ours[4e-4]["speed_error_rel"]) < 1e-3 and abs(ours[2e-4]["speed_error_rel"]) < 1e-4
-    assert 20e-6 < s["step_for_0.1pct_libcosim"] < 60e-6
+    assert 0.0 < s["step_for_0.1pct_libcosim"] < 4e-4 / 10
     assert (tmp_path / "report_libcosim_5e-05" / "report.html").exists() and (tmp_path / "crosscheck.md").exists()
 
 

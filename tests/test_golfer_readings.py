@@ -19,7 +19,7 @@ X = np.array([1.0, 0.0, 0.0])
 E_T = np.array([0.0, math.cos(TILT), math.sin(TILT)])  # torso axis
 N0 = np.array([0.0, math.cos(INCL), math.sin(INCL)])   # swing-plane normal (target line in the plane)
 U0 = np.array([0.0, -math.sin(INCL), math.cos(INCL)])  # down the plane, perpendicular to X
-HUB = np.array([0.0, 1.28, 0.0])
+HUB = np.array([0.0, 1.28, 0.0])                       # the geometry tests set their own hub
 
 
 def vec(name, n=3):
@@ -53,7 +53,7 @@ def golfer(fmu_path):
 
 def start(fmu, params, t0=0.0):
     fmu.reset()
-    fmu.set(params)
+    fmu.set({"hub_height": HUB[1], **params})
     fmu.initialize(t0)
 
 

@@ -12,14 +12,15 @@ from orchestration.search import MAX_TEE_HEIGHT_M, NoLegalBall, dense_candidates
 
 DEG = math.pi / 180
 
-# swings with a legal strike: the default and variations inside Table 8's bounds (timings and
-# initial angles), and two hub heights (the search must hold wherever the band lies)
+# swings with a legal strike: the default (which strikes from the highest legal tee: few legal
+# candidates) and variations inside Table 8's bounds (initial angles, a timing) at lower hubs, where the
+# band's legal part is long (the search must hold wherever the band lies and however much of it is legal)
 SWINGS = [
     {},
-    {"golfer": {"wrist_q0": 111 * DEG, "shoulder_q0": 71 * DEG}},
-    {"golfer": {"torso_t_off": 0.30, "forearm_t_on": 0.09, "forearm_t_off": 0.095}},
-    {"golfer": {"hub_height": 1.25}},
-    {"golfer": {"hub_height": 1.31, "wrist_t_off": 0.13}},
+    {"golfer": {"hub_height": 1.35}},
+    {"golfer": {"hub_height": 1.30}},
+    {"golfer": {"hub_height": 1.35, "wrist_q0": 109 * DEG, "shoulder_q0": 69 * DEG}},
+    {"golfer": {"hub_height": 1.33, "wrist_t_off": 0.20}},
 ]
 
 
