@@ -50,8 +50,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .optimise_pool import Interrupted
 from .system import SWING_MAX_S
+
+
+class Interrupted(Exception):
+    """The run was asked to stop (Ctrl-C) while evaluations were pending (raised by the pools of
+    orchestration/optimise_pool.py; defined here so that importing the optimiser, as the CLI's parser
+    does, does not import Dask: 0.37 s of every command)."""
 
 HERE = Path(__file__).resolve().parent
 PROBLEM_TOML = HERE / "optimise.toml"

@@ -19,15 +19,13 @@ import threading
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
+from .optimise import Interrupted
+
 PLUGIN_NAME = "golfsim-drive-session"
 
 
 class PoolError(RuntimeError):
     """The pool cannot run evaluations (unreachable scheduler, no workers, other models)."""
-
-
-class Interrupted(Exception):
-    """The run was asked to stop (Ctrl-C) while evaluations were pending."""
 
 
 def models_of(session) -> dict[str, str]:
