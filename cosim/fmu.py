@@ -372,7 +372,7 @@ class Port:
     """
 
     __slots__ = ("fmu", "names", "type", "n", "values", "derivatives", "_vr", "_ibuf", "_ptr", "_get", "_set",
-                 "_comp", "_set_der", "_order", "_dptr")
+                 "_comp", "_set_der", "_order", "_dptr", "_n")
 
     def __init__(self, fmu: "FMU", names: Sequence[str], out: np.ndarray | None = None):
         vars_ = [fmu.variable(n) for n in names]
@@ -394,20 +394,21 @@ class Port:
         else:
             self._ibuf = np.zeros(max(self.n, 1), dtype=np.int32)
             self._ptr = self._ibuf.ctypes.data_as(ctypes.POINTER(ctypes.c_int))
-        raw = fmu._raw
-        self._get = raw[f"fmi2Get{self.type}"]
-        self._set = raw[f"fmi2Set{self.type}"]
-        self._comp = fmu._component
+        calls = fmu._port_calls           # no argtypes: every argument below is a ctypes object
+        self._get = calls[f"fmi2Get{self.type}"]
+        self._set = calls[f"fmi2Set{self.type}"]
+        self._comp = fmu._component_ptr
+        self._n = ctypes.c_size_t(self.n)
         # first derivatives of Real inputs for the next step (FMI canInterpolateInputs)
         self.derivatives = np.zeros(self.n)
         self._order = (ctypes.c_int * max(self.n, 1))(*([1] * self.n))
         self._dptr = self.derivatives.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
-        self._set_der = raw["fmi2SetRealInputDerivatives"]
+        self._set_der = calls["fmi2SetRealInputDerivatives"]
 
     def get(self) -> np.ndarray:
         """Read the variables into ``self.values`` (returned; the same array on every call)."""
         if self.n:
-            st = self._get(self._comp, self._vr, self.n, self._ptr)
+            st = self._get(self._comp, self._vr, self._n, self._ptr)
             if st > 1:
                 self.fmu._raise(f"fmi2Get{self.type}", st)
             if self._ibuf is not None:
@@ -429,14 +430,14 @@ class Port:
                 check = integer_value if self.type == "Integer" else boolean_value
                 check(self.fmu.name, self.names[k], float(v[k]))
             self._ibuf[: self.n] = v
-        st = self._set(self._comp, self._vr, self.n, self._ptr)
+        st = self._set(self._comp, self._vr, self._n, self._ptr)
         if st > 1:
             self.fmu._raise(f"fmi2Set{self.type}", st, variable=",".join(self.names[:4]))
 
     def set_derivatives(self) -> None:
         """Send ``self.derivatives`` as the inputs' first time derivatives over the next step."""
         if self.n:
-            st = self._set_der(self._comp, self._vr, self.n, self._order, self._dptr)
+            st = self._set_der(self._comp, self._vr, self._n, self._order, self._dptr)
             if st > 1:
                 self.fmu._raise("fmi2SetRealInputDerivatives", st, variable=",".join(self.names[:4]))
 
@@ -485,6 +486,16 @@ class FMU:
             "fmi2DoStep", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate", "fmi2Reset",
             "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode",
             "fmi2SetRealInputDerivatives")}
+        # the hot calls of Port, as function pointers of their own without argtypes: every argument is
+        # passed as a prebuilt ctypes object (the instance as c_void_p, counts as c_size_t), which halves
+        # the cost of a call (0.45 vs 0.9 us measured) against fmpy's argtypes-checked pointers
+        self._component_ptr = ctypes.c_void_p(self._component)
+        self._port_calls = {}
+        for f in ("fmi2GetReal", "fmi2SetReal", "fmi2GetInteger", "fmi2SetInteger", "fmi2GetBoolean",
+                  "fmi2SetBoolean", "fmi2SetRealInputDerivatives"):
+            fp = dll._FuncPtr((f, dll))
+            fp.restype = ctypes.c_int
+            self._port_calls[f] = fp
         self._raw["fmi2DoStep"].argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
         self._raw["fmi2DoStep"].restype = ctypes.c_int
         self._do_step = self._raw["fmi2DoStep"]
