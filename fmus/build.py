@@ -28,7 +28,6 @@ import uuid
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from xml.sax.saxutils import quoteattr
 
 FMUS_DIR = Path(__file__).resolve().parent
 RUNTIME_DIR = FMUS_DIR / "runtime"
@@ -310,6 +309,7 @@ def generate_source(model: Model) -> str:
 
 
 def generate_model_description(model: Model, guid: str, source_files: list[str]) -> str:
+    from xml.sax.saxutils import quoteattr  # here: it imports urllib (20 ms of every command)
     units = sorted({v.unit for v in model.variables if v.unit and v.type == "Real"})
     x = ['<?xml version="1.0" encoding="UTF-8"?>',
          f'<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(model.name)} guid="{guid}"',
