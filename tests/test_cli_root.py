@@ -35,6 +35,18 @@ def test_subcommand_modules_do_not_import_cli():
                 assert mod not in (".cli", "orchestration.cli"), f"{path.name} imports {mod}"
 
 
+def test_building_the_commands_does_not_import_dask_or_urllib(tmp_path):
+    """Every golfsim command builds the whole parser; Dask (0.37 s) belongs to `optimize` only, and
+    urllib (0.02 s, via xml.sax.saxutils) to generating a model description (issue 7: the command's
+    start-up is most of `golfsim swing`'s 0.6 s budget)."""
+    code = ("import sys; from orchestration.cli import build_parser; build_parser(); "
+            "import orchestration.drive, fmus.build; "
+            "bad = [m for m in ('distributed', 'dask', 'urllib.request') if m in sys.modules]; "
+            "print(bad); sys.exit(1 if bad else 0)")
+    r = golfsim(tmp_path, python=[sys.executable, "-c", code])
+    assert r.code == 0, r.out + r.err
+
+
 def test_a_subcommand_module_that_fails_to_import_is_an_error(tmp_path):
     # sys.modules[name] = None makes every import of that module raise ImportError
     code = ("import sys; sys.modules['orchestration.swing_cli'] = None; "
