@@ -121,13 +121,15 @@ def no_legal_ball(tr: SwingTrace, c: Candidates, ball_radius_m: float, ground_y_
     if lowest > MAX_TEE_HEIGHT_M:
         v = lowest - MAX_TEE_HEIGHT_M
         msg = (f"no legal ball position: near its low point (t = {tr.t[k]:.3f} s) a ball on the clubface centre would "
-               f"sit {lowest * 100:.1f} cm above the ground, higher than a tee of at most {MAX_TEE_HEIGHT_M * 100:.1f} cm "
-               "allows; lower golfer.hub_height (or change the swing)")
+               f"sit {lowest * 100:.2f} cm above the ground, higher than a tee of at most {MAX_TEE_HEIGHT_M * 100:.2f} cm "
+               f"allows; lower golfer.hub_height by at least {v * 100:.2f} cm, or re-optimise the swing for this set-up (golfsim optimize with the same "
+               "--set/--params)")
     else:
         v = highest  # < 0: the face stays below the ground all through the band
         msg = (f"no legal ball position: near its low point (t = {tr.t[k]:.3f} s) the clubface centre passes "
-               f"{-highest * 100:.1f} cm or more below the ground, so the ball cannot sit on its centre; raise "
-               "golfer.hub_height (or change the swing)")
+               f"{-highest * 100:.2f} cm or more below the ground, so the ball cannot sit on its centre; raise "
+               f"golfer.hub_height by at least {-highest * 100:.2f} cm, or re-optimise the swing for this set-up (golfsim optimize with the same "
+               "--set/--params)")
     return NoLegalBall(msg, v)
 
 
