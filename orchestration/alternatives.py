@@ -86,6 +86,12 @@ def paper_aero_table() -> str:
     return "\n".join(lines) + "\n"
 
 
+#: the golfer's hub for the club comparison: the default swing strikes within 2 mm of the highest legal
+#: tee (docs/golfer.md §5), and with the rigid club its face passes 2.6 mm above any legal ball; 3.7 cm
+#: lower (the hub only translates the swing) both clubs strike a teed ball
+CLUB_STUDY_OVERRIDES = {"golfer": {"hub_height": 1.35}}
+
+
 def markdown_table(rows: list[DriveFigures]) -> str:
     head = ("| | clubhead speed m/s | ball speed m/s | launch ° | backspin rpm | sidespin rpm | carry m | "
             "lateral m | shaft lead defl. mm | impact s |")
@@ -98,8 +104,8 @@ def markdown_table(rows: list[DriveFigures]) -> str:
 
 
 def main(argv=None) -> int:
-    print("## Flexible vs rigid club (default swing)\n")
-    print(markdown_table(flexible_vs_rigid()))
+    print("## Flexible vs rigid club (default swing, golfer.hub_height 1.35 m)\n")
+    print(markdown_table(flexible_vs_rigid(CLUB_STUDY_OVERRIDES)))
     print("\n## Slip vs no-slip impact (default swing)\n")
     print(markdown_table(slip_vs_no_slip()))
     return 0

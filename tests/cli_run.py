@@ -10,7 +10,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 #: a ball position the default swing strikes (its strike search's choice, rounded to 0.1 mm)
-DEFAULT_BALL = "-0.2372,0.1229,1.3882"
+DEFAULT_BALL = "0.0672,0.1212,0.8957"
 
 
 @dataclass

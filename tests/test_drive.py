@@ -270,17 +270,15 @@ def test_replay_of_a_logged_drive_reads_back(tmp_path, result, capsys):
 
 
 def test_set_and_params_change_the_drive_and_bad_names_are_refused(tmp_path, capsys, fmu_paths, result):
-    # a lighter clubhead through --set (club and impact both carry the clubhead: the impact FMU takes
-    # the club's head parameters, so one --set changes both). Lighter, because the default swing strikes
-    # from the highest legal tee and with 0.215 kg its face passes 10.7 cm up, above any legal ball
-    # (measured; docs/golfer.md §5): that club needs the swing re-optimised.
-    assert main(["swing", "--json", "--set", "club.head_mass=0.195", "--log", str(tmp_path / "a.mcap")]) == 0
-    light = json.loads(capsys.readouterr().out)
-    assert light["clubhead_speed_mps"] != pytest.approx(result.clubhead_speed_mps, rel=1e-9)
+    # a heavier clubhead through --set (club and impact both carry the clubhead: the impact FMU takes
+    # the club's head parameters, so one --set changes both)
+    assert main(["swing", "--json", "--set", "club.head_mass=0.215", "--log", str(tmp_path / "a.mcap")]) == 0
+    heavy = json.loads(capsys.readouterr().out)
+    assert heavy["clubhead_speed_mps"] != pytest.approx(result.clubhead_speed_mps, rel=1e-9)
     # the same through a parameter file (TOML) gives the same drive, bit for bit
-    (tmp_path / "p.toml").write_text("[club]\nhead_mass = 0.195\n")
+    (tmp_path / "p.toml").write_text("[club]\nhead_mass = 0.215\n")
     assert main(["swing", "--json", "--params", str(tmp_path / "p.toml"), "--log", str(tmp_path / "b.mcap")]) == 0
-    assert json.loads(capsys.readouterr().out)["carry_m"] == light["carry_m"]
+    assert json.loads(capsys.readouterr().out)["carry_m"] == heavy["carry_m"]
     # a name that is no parameter: one line, exit code 2
     assert main(["swing", "--set", "club.head_mas=0.2", "--log", str(tmp_path / "c.mcap")]) == 2
     err = capsys.readouterr().err

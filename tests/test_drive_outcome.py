@@ -39,7 +39,7 @@ HEAD_I_KGM2 = np.diag([3.1e-4, 4.2e-4, 2.3e-4])
 FACE_DEPTH_M = 0.04042   # paper Table 5/7: the CoM 40.42 mm behind the face centre, along the face normal
 # The golfer's hub 3.7 cm below the default: the default swing strikes from the highest legal tee, so a
 # different clubhead can lift its face above any legal ball; at 1.35 m the same swing strikes from
-# ~8.6 cm up (the hub only translates the swing: uniform gravity).
+# the ball centre ~8.4 cm up (the hub only translates the swing: uniform gravity).
 OVERRIDES = {"club.head_mass": HEAD_MASS_KG, "club.loft": LOFT_RAD,
              "club.head_I[1,1]": HEAD_I_KGM2[0, 0], "club.head_I[3,3]": HEAD_I_KGM2[2, 2],
              "golfer.hub_height": 1.35}

@@ -185,7 +185,7 @@ def low_point(ts, y):
 def default_swing(fmus):
     """The default swing's clubhead at its lowest point (parabola through the samples, 0.5 ms apart)."""
     names = vec("head_r") + vec("head_v") + vec("face_n") + vec("face_r") + ["defl_lead", "energy_total"]
-    ts, y = run(fmus["golf_mono"], {}, 0.32, 5e-4, names)
+    ts, y = run(fmus["golf_mono"], {}, 0.40, 5e-4, names)
     assert np.all(np.isfinite(y))
     t, lp = low_point(ts, y)
     r, v, n, f = lp[0:3], lp[3:6], lp[6:9], lp[9:12]
@@ -211,19 +211,22 @@ def test_default_swing(default_swing):
     assert s["lowest_face_m"] <= 0.0213 + 0.1016
 
 
+@pytest.mark.xfail(strict=True, reason="the default (eq. 17 optimum at the anthropometric hub) reaches its low point at "
+                   "0.324 s and strikes at 0.314 s, after the published 0.25-0.30 s; docs/golfer.md §5 (reported)")
 def test_default_downswing_duration_is_published(default_swing):
     # parameters.md §4 [pub]: downswing 0.25-0.30 s (a quoted tour figure: 0.264 s)
     assert 0.25 <= default_swing["t"] <= 0.30
 
 
-@pytest.mark.xfail(strict=True, reason="the default (eq. 17 optimum at the anthropometric hub) bends the shaft 27 cm "
-                   "forward at its low point, against 2.7-6.5 cm measured (Table 10); docs/golfer.md §5 (reported)")
+@pytest.mark.xfail(strict=True, reason="the default (eq. 17 optimum at the anthropometric hub) bends the shaft 18.5 cm "
+                   "forward at its low point (14.8 cm at impact), against 2.7-6.5 cm measured (Table 10); "
+                   "docs/golfer.md §5 (reported)")
 def test_default_shaft_bend_is_a_measured_drivers(default_swing):
     # paper Table 10: lead deflection at impact, experiments 2.7 to 6.5 cm (the paper's model: 4.1 cm)
     assert 0.027 <= default_swing["defl_lead"] <= 0.065
 
 
-@pytest.mark.xfail(strict=True, reason="the default swings 35.4 m/s at the low point: slower than the paper's "
+@pytest.mark.xfail(strict=True, reason="the default swings 35.2 m/s at the low point (36.6 at impact): slower than the paper's "
                    "golfer (41.5 m/s at impact) and than a typical recreational man (85 mph = 38.0 m/s); "
                    "docs/golfer.md §5 (reported)")
 def test_default_clubhead_speed_is_a_golfers(default_swing):

@@ -446,7 +446,7 @@ def test_default_swing_without_club_runs(golfer):
     assert np.all(np.isfinite(y))
     # the torso generator drives toward the downswing (torso_dir = -1, angles positive toward the
     # backswing): the torso has turned toward the target, and the arm with it; how far depends on the
-    # timings (the default's torso torque is on from 0.045 s to 0.1 s, then decays)
+    # timings (the default's torso generator is on from the start to 0.47 s)
     assert y[-1, 0] < y[0, 0] - 0.1 and np.max(y[:, 4]) > 1.0  # > 0.1 rad, and > 1 J of motion
 
 

@@ -20,7 +20,7 @@ SWINGS = [
     {"golfer": {"hub_height": 1.35}},
     {"golfer": {"hub_height": 1.30}},
     {"golfer": {"hub_height": 1.35, "wrist_q0": 109 * DEG, "shoulder_q0": 69 * DEG}},
-    {"golfer": {"hub_height": 1.33, "wrist_t_off": 0.20}},
+    {"golfer": {"hub_height": 1.33, "wrist_t_off": 0.30}},
 ]
 
 

@@ -138,7 +138,7 @@ def test_capabilities_degrade_or_are_required(fmu_paths, tmp_path):
     assert rep.ok and [m for m, _ in rep.warnings if "no input derivatives" in m]
     with pytest.warns(RuntimeWarning, match="no input derivatives"):
         # hub 1.35 m: the default swing strikes from the highest legal tee, and held inputs (less accurate
-        # coupling) can lift its face above it; lower, the same swing strikes from ~8.6 cm up
+        # coupling) can lift its face above it; lower, the same swing strikes the ball centre ~8.4 cm up
         res = drive({"golfer": {"hub_height": 1.35}}, log_path=tmp_path / "zoh.mcap", fmu_sources={"club": str(zoh)})
     assert res.landed and res.carry_m > 100
     norb = _rewrite_fmu(fmu_paths["club"], tmp_path / "club_norb.fmu",
@@ -153,11 +153,13 @@ def test_capabilities_degrade_or_are_required(fmu_paths, tmp_path):
 def test_rigid_club_is_the_golfers_rigid_payload(fmu_paths):
     """Independent reference: the golfer FMU alone with the club as a rigid payload (mass, CoM and
     inertia computed in tests/test_golf_mono.py from the club's data) vs golfer + club_rigid
-    co-simulated at the swing step. Measured on the default swing over 0.3 s: 0.029 deg at the 0.2 ms
-    step, 0.018 at 0.1 ms, 0.015 at 0.05 ms — a coupling error falling ~4x per halving (0.015 deg at
-    0.2 ms) on a residual of ~0.014 deg that does not fall with the step (the payload omits the shaft's
-    rotary inertia, ~1e-6 of the club's; the two integrations' tolerances). 0.04 deg bounds both; a
-    mismatch in the club's mass, CoM or inertia moves the angles by degrees."""
+    co-simulated at the swing step. Measured on the default swing over 0.3 s: 0.032 deg at the 0.2 ms
+    step, 0.025 at 0.1 ms, 0.024 at 0.05 ms — a coupling error falling ~4x per halving (0.009 deg at
+    0.2 ms) on a residual of ~0.023 deg that falls neither with the step nor with tighter FMU
+    tolerances (rtol 1e-10: unchanged) — a difference between this payload and club_rigid of < 2e-4 of
+    the swing's 160 deg, not identified (the payload omits the shaft's rotary inertia; on the gentler
+    swing before issue 9 the whole difference was 0.003 deg). 0.04 deg bounds both; a mismatch in the
+    club's mass, CoM or inertia moves the angles by degrees."""
     sys.path.insert(0, str(Path(__file__).parent))
     from test_golf_mono import rigid_club_payload, run
     system = load_golf_system().subset(["golfer", "club"])
@@ -182,7 +184,7 @@ def test_rigid_club_is_the_golfers_rigid_payload(fmu_paths):
     finally:
         golfer.free()
     q = np.array(q)
-    # every joint swings through tens of degrees (the default's torso ~47 deg in 0.3 s), so agreement
+    # every joint swings through tens of degrees in the 0.3 s, so agreement
     # to 0.02 deg is not that of a club that barely moves
     assert np.ptp(np.degrees(q), axis=0).min() > 30
     assert np.max(np.abs(np.degrees(q - yg[1:len(q) + 1]))) < 0.04
@@ -190,8 +192,8 @@ def test_rigid_club_is_the_golfers_rigid_payload(fmu_paths):
 
 def test_flexible_vs_rigid_drive(tmp_path):
     """The study of docs/alternatives.md: both clubs on the same swing, each through the whole drive."""
-    from orchestration.alternatives import flexible_vs_rigid
-    flex, rigid = flexible_vs_rigid(log_dir=tmp_path)
+    from orchestration.alternatives import CLUB_STUDY_OVERRIDES, flexible_vs_rigid
+    flex, rigid = flexible_vs_rigid(CLUB_STUDY_OVERRIDES, log_dir=tmp_path)
     assert rigid.shaft_lead_deflection_m == 0.0 and flex.shaft_lead_deflection_m != 0.0
     # the shaft's kick adds clubhead speed and delivers the face differently: the drives differ
     # clearly (more than the co-simulation error, 0.1 % speed). The default swing is optimised for the
