@@ -1,6 +1,7 @@
 """MCAP logger observer, and readers for the files it writes.
 
-File layout (one MCAP file per run, zstd chunks, all indexes and the summary). A chunk is closed
+File layout (one MCAP file per run, LZ4 chunks, all indexes and the summary; LZ4 rather than zstd: a
+drive's logging 25 ms faster for a 35 % larger file, and every MCAP reader decodes both). A chunk is closed
 and handed to the OS every ``chunk_interval_s`` (10 ms) of simulated time, so a killed run keeps its
 log up to at most that long before the kill; the readers read a truncated or damaged file up to its
 last complete record and say so (``RunLog.damaged``, a ``DamagedLogWarning``).
@@ -205,7 +206,7 @@ class McapLogger(Observer):
     """Writes a run to an MCAP file (see the module docstring for the layout).
 
     ``flush_every``: samples per component buffered before encoding and writing a batch.
-    ``chunk_size``: MCAP chunk size in bytes (uncompressed) before a zstd chunk is closed.
+    ``chunk_size``: MCAP chunk size in bytes (uncompressed) before an LZ4 chunk is closed.
     ``chunk_interval_s``: simulated time after which the buffered samples are written as a closed
     chunk and the file is flushed to the OS, so a process killed without warning (SIGKILL, power
     aside) loses at most this much simulated time of its log (the readers recover the rest).
@@ -405,7 +406,7 @@ class McapLogger(Observer):
 
     # ---- internals -------------------------------------------------------------------------
     def _open(self) -> None:
-        self._writer = Writer(self.path, chunk_size=self.chunk_size, compression=CompressionType.ZSTD,
+        self._writer = Writer(self.path, chunk_size=self.chunk_size, compression=CompressionType.LZ4,
                               use_chunking=True)
         self._writer.start(profile="", library=f"golfsim cosim.mcap_log ({FORMAT})")
 

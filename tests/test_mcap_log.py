@@ -151,7 +151,7 @@ def test_file_valid_with_summary_and_indexes(logged):
         reader = make_reader(f, validate_crcs=True)
         summary = reader.get_summary()
         assert summary is not None and summary.statistics is not None
-        assert summary.chunk_indexes and all(ci.compression == "zstd" for ci in summary.chunk_indexes)
+        assert summary.chunk_indexes and all(ci.compression == "lz4" for ci in summary.chunk_indexes)
         assert all(ci.message_index_offsets for ci in summary.chunk_indexes)   # message indexes written
         topics = {ch.id: ch.topic for ch in summary.channels.values()}
         counts = {topics[cid]: n for cid, n in summary.statistics.channel_message_counts.items()}
@@ -250,7 +250,7 @@ def test_rerun_mcap_reader_sees_plottable_signals(logged):
 
     reader = McapReader(logged, timeline_type="duration_ns")
     info = reader.info()
-    assert info.summary_source == "embedded" and info.compression[0].codec == "zstd"
+    assert info.summary_source == "embedded" and info.compression[0].codec == "lz4"
     chunks = [c for c in reader.stream().to_chunks() if not c.is_static]
     entities = {c.entity_path for c in chunks}
     assert {"/club/signals", "/golfer/signals", "/tf", "/events"} <= entities
