@@ -184,19 +184,16 @@ def low_point(ts, y):
 @pytest.fixture(scope="module")
 def default_swing(fmus):
     """The default swing's clubhead at its lowest point (parabola through the samples, 0.5 ms apart)."""
-    names = vec("head_r") + vec("head_v") + vec("face_n") + vec("face_r") + ["defl_lead", "energy_total"]
+    names = vec("head_r") + vec("head_v") + vec("face_r") + ["defl_lead", "energy_total"]
     ts, y = run(fmus["golf_mono"], {}, 0.40, 5e-4, names)
     assert np.all(np.isfinite(y))
     t, lp = low_point(ts, y)
-    r, v, n, f = lp[0:3], lp[3:6], lp[6:9], lp[9:12]
-    out = dict(t=t, r=r, v=v, speed=float(np.linalg.norm(v)), face_r=f, defl_lead=lp[12],
-               face_deg=math.degrees(math.atan2(n[2], n[0])),
-               loft_deg=math.degrees(math.atan2(n[1], math.hypot(n[0], n[2]))),
-               path_deg=math.degrees(math.atan2(v[2], v[0])),
-               lowest_face_m=float(np.min(y[ts > 0.15, 10])))
+    r, v, f = lp[0:3], lp[3:6], lp[6:9]
+    out = dict(t=t, r=r, v=v, speed=float(np.linalg.norm(v)), face_r=f, defl_lead=lp[9],
+               lowest_face_m=float(np.min(y[ts > 0.15, 7])))
+    # printed: what the tests below assert (or mark as the default's known gaps)
     print(f"\ndefault swing: low point at t = {t:.4f} s, head CoM {np.round(r, 3)} m, speed {out['speed']:.2f} m/s, "
-          f"path {out['path_deg']:.1f} deg, face {out['face_deg']:.1f} deg, dynamic loft {out['loft_deg']:.1f} deg, "
-          f"lead deflection {out['defl_lead'] * 100:.1f} cm")
+          f"lead deflection {out['defl_lead'] * 100:.1f} cm, lowest face centre {out['lowest_face_m'] * 100:.1f} cm")
     return out
 
 
