@@ -37,7 +37,7 @@ HEAD_MASS_KG = 0.205
 LOFT_RAD = 0.19
 HEAD_I_KGM2 = np.diag([3.1e-4, 4.2e-4, 2.3e-4])
 FACE_DEPTH_M = 0.04042   # paper Table 5/7: the CoM 40.42 mm behind the face centre, along the face normal
-# The golfer's hub 3.7 cm below the default: the default swing strikes from the highest legal tee, so a
+# The golfer's hub 3.7 cm below the default: the default swing strikes from the top of a legal tee, so a
 # different clubhead can lift its face above any legal ball; at 1.35 m the same swing strikes from
 # the ball centre ~8.4 cm up (the hub only translates the swing: uniform gravity).
 OVERRIDES = {"club.head_mass": HEAD_MASS_KG, "club.loft": LOFT_RAD,
@@ -165,7 +165,7 @@ def test_launch_matches_the_independent_impact_solve(drive):
     np.testing.assert_allclose([fl[n] for n in vec("launch_w")], ref["launch_w"], rtol=0, atol=1e-9 * spin * RPM)
     # a driver launch, not an accident (a grazing or toe strike gives well under 1): the smash factor is
     # below the head-on limit (1 + e) m_c / (m_c + m_b) = 1.49 and above 1.2 (paper §4: 60.8 / 41.5 =
-    # 1.47 square; the default swing's lofted, 16 deg inside-out delivery gives 1.28, measured)
+    # 1.47 square; the optimised swings' oblique deliveries give 1.28-1.32, this drive 1.32, measured)
     assert 1.2 < res["smash_factor"] < (1 + RESTITUTION) * HEAD_MASS_KG / (HEAD_MASS_KG + BALL_MASS)
     assert res["backspin_rpm"] > 1000 and 5 < res["launch_angle_deg"] < 35
 

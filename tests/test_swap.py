@@ -137,7 +137,7 @@ def test_capabilities_degrade_or_are_required(fmu_paths, tmp_path):
     rep = contracts.check_fmu(zoh, "club")
     assert rep.ok and [m for m, _ in rep.warnings if "no input derivatives" in m]
     with pytest.warns(RuntimeWarning, match="no input derivatives"):
-        # hub 1.35 m: the default swing strikes from the highest legal tee, and held inputs (less accurate
+        # hub 1.35 m: the default swing strikes from the top of a legal tee, and held inputs (less accurate
         # coupling) can lift its face above it; lower, the same swing strikes the ball centre ~8.4 cm up
         res = drive({"golfer": {"hub_height": 1.35}}, log_path=tmp_path / "zoh.mcap", fmu_sources={"club": str(zoh)})
     assert res.landed and res.carry_m > 100
@@ -184,8 +184,8 @@ def test_rigid_club_is_the_golfers_rigid_payload(fmu_paths):
     finally:
         golfer.free()
     q = np.array(q)
-    # every joint swings through tens of degrees in the 0.3 s, so agreement
-    # to 0.02 deg is not that of a club that barely moves
+    # every joint swings through tens of degrees in the 0.3 s, so agreement to 0.04 deg is not that of
+    # a club that barely moves
     assert np.ptp(np.degrees(q), axis=0).min() > 30
     assert np.max(np.abs(np.degrees(q - yg[1:len(q) + 1]))) < 0.04
 
