@@ -12,8 +12,9 @@ from orchestration.search import MAX_TEE_HEIGHT_M, NoLegalBall, dense_candidates
 
 DEG = math.pi / 180
 
-# swings with a legal strike: the default (which strikes from the top of a legal tee) and variations inside Table 8's bounds (initial angles, a timing) at lower hubs, where the
-# band's legal part is long (the search must hold wherever the band lies and however much of it is legal)
+# swings with a legal strike: the default (which strikes from the top of a legal tee) and variations
+# inside Table 8's bounds (initial angles, a timing) at lower hubs, where the band's legal part is
+# long (the search must hold wherever the band lies and however much of it is legal)
 SWINGS = [
     {},
     {"golfer": {"hub_height": 1.35}},
