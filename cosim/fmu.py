@@ -405,6 +405,13 @@ class Port:
         self._dptr = self.derivatives.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
         self._set_der = calls["fmi2SetRealInputDerivatives"]
 
+    def to_native(self):
+        """The port as cosim/step_kernel.c's cs_port (addresses of this port's buffers and calls)."""
+        from .native import TYPE_CODE, CPort, address
+        return CPort(TYPE_CODE[self.type], self.n, address(self._vr), self.values.ctypes.data,
+                     self._ibuf.ctypes.data if self._ibuf is not None else 0, self.derivatives.ctypes.data,
+                     address(self._order), address(self._get), address(self._set), address(self._set_der))
+
     def get(self) -> np.ndarray:
         """Read the variables into ``self.values`` (returned; the same array on every call)."""
         if self.n:

@@ -20,10 +20,15 @@ from the master's buffer), ``inputs`` (a port for free inputs the caller drives)
 ``snapshot``/``restore`` (the state of the whole system), ``watch``/``unwatch``, ``set_active``,
 ``attach``/``detach`` (observers), ``value``, ``check_finite``, ``finish``, ``fail``.
 
+The scheme step runs compiled (``cosim/step_kernel.c``, built on first use, see ``cosim/native.py``):
+the same algorithm as ``_scheme_step``'s Python, operation for operation, so both give identical
+runs (``tests/test_step_kernel.py``); without a C compiler the master steps in Python.
+
 The master never imports mcap or rerun: logging is an Observer.
 """
 from __future__ import annotations
 
+import ctypes
 import math
 import time as _time
 import warnings
@@ -32,7 +37,9 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .fmu import FMU, FMUError, Port
+from . import native
+from .fmu import FMU, FMUError, Port, boolean_value, integer_value
+from .native import CInput, CPlan, CPort, CSlot, address
 from .observer import ComponentInfo, Event, Observer, RunError, RunInfo, VariableInfo
 from .system import EventIndicator, System
 
@@ -103,9 +110,9 @@ class _Slot:
         self.values = self.start_values.copy()       # start values until the first read
         self.start = np.zeros(len(self.var_list))    # values at the start of the current step
         self.last = np.zeros(len(self.var_list))     # values at the start of the previous step
-        self.has_last = False
-        self.n_snap = 0
-        self.stepped = False                         # has stepped in the current scheme step
+        # the slot as the compiled step sees it (cosim/native.py); it also holds the two counters
+        # both steps use: n_snap (shifts since initialisation) and stepped (in the current scheme step)
+        self.c = CSlot()
         self.read_ports, self.all_ports = [], []
         a = 0
         for moving, fixed in groups:
@@ -122,6 +129,31 @@ class _Slot:
         self.state = None
         self.params: _Parameters | None = None
         self.params_applied = False          # the component's parameters are on the FMU since its reset
+
+    n_snap = property(lambda self: self.c.n_snap, lambda self, v: setattr(self.c, "n_snap", v))
+    stepped = property(lambda self: bool(self.c.stepped), lambda self, v: setattr(self.c, "stepped", int(v)))
+
+    @property
+    def has_last(self) -> bool:
+        """Whether a previous communication point exists (the slope from t - h_prev)."""
+        return self.c.n_snap >= 2
+
+    def to_native(self) -> None:
+        """Fill ``self.c`` (after the inputs are wired): buffers, FMI function pointers, ports."""
+        c, f = self.c, self.fmu
+        c.component, c.do_step = f._component, address(f._do_step)
+        c.values, c.start, c.last = (a.ctypes.data for a in (self.values, self.start, self.last))
+        c.n_values = len(self.values)
+        reads = (CPort * max(len(self.read_ports), 1))(*[p.to_native() for p in self.read_ports])
+        inputs = (CInput * max(len(self.inputs), 1))()
+        for k, inp in enumerate(self.inputs):
+            inputs[k].src = ctypes.pointer(inp.src.c)
+            inputs[k].idx = inp.idx.ctypes.data
+            inputs[k].interpolate = int(inp.interpolate)
+            inputs[k].port = inp.port.to_native()
+        c.reads, c.n_reads = ctypes.cast(reads, ctypes.POINTER(CPort)), len(self.read_ports)
+        c.inputs, c.n_inputs = ctypes.cast(inputs, ctypes.POINTER(CInput)), len(self.inputs)
+        self._native_keep = (reads, inputs)
 
     def index_of(self, name: str) -> int:
         try:
@@ -149,10 +181,9 @@ class _Slot:
 
     def shift(self) -> None:
         """Shift the step-start values (called once per communication step, not in trials)."""
-        self.last, self.start = self.start, self.last
+        np.copyto(self.last, self.start)      # copies, not a swap: the compiled step holds the buffers
         np.copyto(self.start, self.values)
-        self.n_snap += 1
-        self.has_last = self.n_snap >= 2
+        self.c.n_snap += 1
 
     def transfer(self, h: float = 0.0, h_prev: float = 0.0) -> None:
         for inp in self.inputs:
@@ -298,6 +329,13 @@ class Master:
         self._slots = {c.name: _Slot(k, fmus[c.name]) for k, c in enumerate(system.components)}
         self._slot_list = list(self._slots.values())
         self._wire(system)
+        # the compiled communication step (cosim/step_kernel.c), or None: the Python one
+        self._kernel = native.kernel()
+        self._plan = CPlan(jacobi=int(self.settings.scheme == "jacobi"))
+        self._plan_ptr = ctypes.pointer(self._plan)
+        if self._kernel is not None:
+            for s in self._slot_list:
+                s.to_native()
         self.time = self.settings.start_time
         self.start_time = self.time          # time of the first initialisation (the log's start)
         self.grid_origin = self.time         # communication points are grid_origin + n·h
@@ -370,6 +408,14 @@ class Master:
         """Choose the components that step (in Gauss–Seidel order), e.g. to switch phase."""
         self.active = [self._slot(n) for n in names]
         self._all_roll_back = all(s.can_roll_back for s in self.active)
+        self._active_fmus = tuple(s.fmu for s in self.active)
+        ptrs = (ctypes.POINTER(CSlot) * max(len(self.active), 1))(*[ctypes.pointer(s.c) for s in self.active])
+        self._plan.slots, self._plan.n_slots, self._plan_slots = ptrs, len(self.active), ptrs
+
+    @property
+    def step_kernel(self) -> str:
+        """Which scheme step runs: "c" (compiled, cosim/step_kernel.c) or "python"."""
+        return "c" if self._kernel is not None else "python"
 
     @property
     def active_names(self) -> list[str]:
@@ -502,7 +548,7 @@ class Master:
             if any(i.src.fmu.initialized for i in slot.inputs):
                 slot.transfer_initialized((slot.inputs,))
                 slot.read()                  # outputs that feed through from the inputs
-            slot.has_last, slot.n_snap = False, 0
+            slot.n_snap = 0
         self._t_step_start = None
         self.time = t0
         if not any(s.fmu.initialized for s in self._slot_list if s not in slots):
@@ -540,7 +586,7 @@ class Master:
         for n in names:
             s = self._slot(n)
             s.fmu.reset()
-            s.has_last, s.n_snap, s.params_applied = False, 0, False
+            s.n_snap, s.params_applied = 0, False
             np.copyto(s.values, s.start_values)      # as the FMU is: back at its start values
         if components is None:
             self.time = self.start_time = self.grid_origin = self.settings.start_time
@@ -550,10 +596,18 @@ class Master:
             self._started = self._closed = False
 
     # -- stepping -----------------------------------------------------------------------------
-    def _scheme_step(self, h: float) -> None:
+    def _scheme_step(self, h: float, shift: bool = False) -> None:
+        """Transfer inputs, step, read outputs: every active component from t to t + h, in the
+        system's scheme. ``shift`` first makes the current values the step-start ones (once per
+        communication step; event trials repeat a step without it)."""
+        if self._kernel is not None:
+            self._native_step(h, shift)
+            return
         t, hp = self.time, self._h_prev
         fmu_s = 0.0
         for s in self.active:
+            if shift:
+                s.shift()
             s.stepped = False
         if self.settings.scheme == "jacobi":
             for s in self.active:
@@ -575,6 +629,39 @@ class Master:
         self.time = t + h
         self.stats.fmu_s += fmu_s
 
+    def _native_step(self, h: float, shift: bool) -> None:
+        """The same scheme step in one call of the compiled kernel (cosim/step_kernel.c)."""
+        p, t = self._plan, self.time
+        p.t, p.h, p.h_prev, p.shift = t, h, self._h_prev, shift
+        f0 = p.fmu_s
+        if self._kernel(self._plan_ptr):
+            self._native_failed(t)
+        self.stats.fmu_s += p.fmu_s - f0
+        self.time = t = t + h
+        for f in self._active_fmus:
+            f.time = t
+
+    def _native_failed(self, t: float) -> None:
+        """Raise what the Python step would have raised for the kernel's failure."""
+        p = self._plan
+        s = self.active[p.err_slot]
+        f, call, j, st = s.fmu, p.err_call, p.err_port, p.err_status
+        f.time = t
+        if call == native.C_DO_STEP:
+            f._raise("fmi2DoStep", st)
+        if call == native.C_GET:
+            f._raise(f"fmi2Get{s.read_ports[j].type}", st)
+        port = s.inputs[j].port
+        names = ",".join(port.names[:4])
+        if call == native.C_BAD_VALUE:
+            k = p.err_element
+            (integer_value if port.type == "Integer" else boolean_value)(f.name, port.names[k], float(port.values[k]))
+        elif call == native.C_SET_DER:
+            f._raise("fmi2SetRealInputDerivatives", st, variable=names)
+        elif call == native.C_SET:
+            f._raise(f"fmi2Set{port.type}", st, variable=names)
+        raise MasterError(f"{s.name}: the compiled step failed (call {call}, status {st})", t, s.name)
+
     def _save_states(self) -> None:
         for s in self.active:
             if s.can_roll_back:
@@ -594,8 +681,6 @@ class Master:
         if self._t_step_start is not None:
             self._h_prev = self.time - self._t_step_start
         self._t_step_start = self.time
-        for s in self.active:
-            s.shift()
         watches = self._watches
         if watches:
             self._save_states()
@@ -603,7 +688,7 @@ class Master:
             # rates serve only the cubic-Hermite fallback (a component that cannot roll back)
             r0 = None if self._all_roll_back else [w.rate() for w in watches]
         t0 = self.time
-        self._scheme_step(h)
+        self._scheme_step(h, shift=True)
         event = None
         if watches:
             for k, w in enumerate(watches):
@@ -719,7 +804,6 @@ class Master:
             np.copyto(s.start, snap.start[i])
             np.copyto(s.last, snap.last[i])
             s.n_snap = snap.n_snap[i]
-            s.has_last = s.n_snap >= 2
         self.time, self._h_prev, self._t_step_start = snap.time, snap.h_prev, snap.t_step_start
         self.set_active(snap.active)
         self._watches = list(snap.watches)

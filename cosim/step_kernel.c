@@ -1,0 +1,217 @@
+/* The master's communication step in C: the same algorithm as cosim/master.py's _scheme_step
+ * (Python, kept as the reference and the fallback), without the interpreter between the FMI calls.
+ *
+ * One call does, for the active components in order:
+ *   [shift: last <- start, start <- values]  (once per communication step, not in event trials)
+ *   Gauss-Seidel: per component: transfer its inputs (value and, interpolated, the slope over the
+ *                 step: from a source that has stepped, (x(t+h) - x(t))/h; from one that has not,
+ *                 (x(t) - x(t-h_prev))/h_prev, or 0 before there is a previous point) -> fmi2DoStep
+ *                 -> read its outputs
+ *   Jacobi:       transfer every component's inputs -> step every component -> read every one.
+ * Integer/Boolean inputs pass through an int32 buffer and must be exact (checked; on a bad value the
+ * kernel stops and the caller formats the error).
+ *
+ * The arithmetic is the reference's operation for operation (d = (x1 - x0) * (1.0 / h)), so both give
+ * bit-identical results (tests/test_master.py). Built by cosim/native.py with the C compiler that
+ * builds the FMUs; called through ctypes with one pointer argument.
+ */
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#ifdef _WIN32
+#include <windows.h>
+#define EXPORT __declspec(dllexport)
+static double now_s(void) {
+    LARGE_INTEGER f, c;
+    QueryPerformanceFrequency(&f);
+    QueryPerformanceCounter(&c);
+    return (double)c.QuadPart / (double)f.QuadPart;
+}
+#else
+#include <time.h>
+#define EXPORT __attribute__((visibility("default")))
+static double now_s(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+#endif
+
+enum { T_REAL = 0, T_INTEGER = 1, T_BOOLEAN = 2 };
+/* what failed (cs_plan.err_call) */
+enum { C_NONE = 0, C_GET = 1, C_SET = 2, C_SET_DER = 3, C_DO_STEP = 4, C_BAD_VALUE = 5 };
+
+typedef int (*get_real_t)(void *, const unsigned int *, size_t, double *);
+typedef int (*get_int_t)(void *, const unsigned int *, size_t, int *);
+typedef int (*set_real_t)(void *, const unsigned int *, size_t, const double *);
+typedef int (*set_int_t)(void *, const unsigned int *, size_t, const int *);
+typedef int (*set_der_t)(void *, const unsigned int *, size_t, const int *, const double *);
+typedef int (*do_step_t)(void *, double, double, int);
+
+typedef struct {            /* a Port: variables of one type read or written in one FMI call */
+    int type;
+    size_t n;
+    const unsigned int *vr;
+    double *values;         /* float64 buffer, n */
+    int *ibuf;              /* int32 buffer (Integer/Boolean), n; NULL for Real */
+    double *derivatives;    /* n (Real inputs) */
+    const int *order;       /* n ones */
+    void *get, *set, *set_der;
+} cs_port;
+
+struct cs_slot;
+
+typedef struct {            /* connected inputs of one type from one source */
+    struct cs_slot *src;
+    const intptr_t *idx;    /* positions in the source's value buffer, port.n of them */
+    int interpolate;
+    cs_port port;
+} cs_input;
+
+typedef struct cs_slot {    /* one component */
+    void *component;
+    void *do_step;
+    double *values, *start, *last;   /* the master's buffers, n_values each */
+    size_t n_values;
+    cs_input *inputs;
+    int n_inputs;
+    cs_port *reads;
+    int n_reads;
+    int stepped;            /* has stepped in the current scheme step */
+    int n_snap;             /* shifts since initialisation (a previous point exists from 2 on) */
+} cs_slot;
+
+typedef struct {
+    cs_slot **slots;        /* the active components, in order */
+    int n_slots;
+    int jacobi;
+    int shift;
+    double t, h, h_prev;
+    double fmu_s;           /* accumulated: time inside fmi2DoStep */
+    int err_slot, err_call, err_port, err_element, err_status;
+} cs_plan;
+
+static int fail(cs_plan *p, int slot, int call, int port, int element, int status) {
+    p->err_slot = slot;
+    p->err_call = call;
+    p->err_port = port;
+    p->err_element = element;
+    p->err_status = status;
+    return status > 0 ? status : 3;
+}
+
+static int set_port(cs_plan *p, int k, int j, cs_port *q, void *comp) {
+    int st;
+    if (q->n == 0) return 0;
+    if (q->type == T_REAL) {
+        st = ((set_real_t)q->set)(comp, q->vr, q->n, q->values);
+    } else {
+        for (size_t e = 0; e < q->n; e++) {
+            double v = q->values[e];
+            int ok = (v == rint(v)) && (q->type == T_INTEGER ? fabs(v) <= 2147483647.0 : (v == 0.0 || v == 1.0));
+            if (!ok) return fail(p, k, C_BAD_VALUE, j, (int)e, 3);
+            q->ibuf[e] = (int)v;
+        }
+        st = ((set_int_t)q->set)(comp, q->vr, q->n, q->ibuf);
+    }
+    return st > 1 ? fail(p, k, C_SET, j, 0, st) : 0;
+}
+
+static int transfer(cs_plan *p, int k, cs_slot *s) {
+    const double h = p->h, hp = p->h_prev;
+    for (int j = 0; j < s->n_inputs; j++) {
+        cs_input *in = &s->inputs[j];
+        cs_port *q = &in->port;
+        const cs_slot *src = in->src;
+        const size_t n = q->n;
+        double *u = q->values, *d = q->derivatives;
+        int st;
+        if (in->interpolate && h > 0.0) {
+            if (src->stepped) {                 /* source at t + h already: interpolate */
+                const double r = 1.0 / h;
+                for (size_t e = 0; e < n; e++) {
+                    u[e] = src->start[in->idx[e]];
+                    d[e] = (src->values[in->idx[e]] - u[e]) * r;
+                }
+            } else if (src->n_snap >= 2 && hp > 0.0) {   /* source at t: extrapolate */
+                const double r = 1.0 / hp;
+                for (size_t e = 0; e < n; e++) {
+                    u[e] = src->values[in->idx[e]];
+                    d[e] = (u[e] - src->last[in->idx[e]]) * r;
+                }
+            } else {
+                for (size_t e = 0; e < n; e++) {
+                    u[e] = src->values[in->idx[e]];
+                    d[e] = 0.0;
+                }
+            }
+            if ((st = set_port(p, k, j, q, s->component)) != 0) return st;
+            if (n) {
+                st = ((set_der_t)q->set_der)(s->component, q->vr, n, q->order, d);
+                if (st > 1) return fail(p, k, C_SET_DER, j, 0, st);
+            }
+        } else {
+            for (size_t e = 0; e < n; e++) u[e] = src->values[in->idx[e]];
+            if ((st = set_port(p, k, j, q, s->component)) != 0) return st;
+        }
+    }
+    return 0;
+}
+
+static int do_step(cs_plan *p, int k, cs_slot *s) {
+    double t0 = now_s();
+    int st = ((do_step_t)s->do_step)(s->component, p->t, p->h, 0);
+    p->fmu_s += now_s() - t0;
+    return st > 1 ? fail(p, k, C_DO_STEP, 0, 0, st) : 0;
+}
+
+static int read(cs_plan *p, int k, cs_slot *s) {
+    for (int j = 0; j < s->n_reads; j++) {
+        cs_port *q = &s->reads[j];
+        int st;
+        if (q->n == 0) continue;
+        if (q->type == T_REAL) {
+            st = ((get_real_t)q->get)(s->component, q->vr, q->n, q->values);
+        } else {
+            st = ((get_int_t)q->get)(s->component, q->vr, q->n, q->ibuf);
+            for (size_t e = 0; e < q->n; e++) q->values[e] = (double)q->ibuf[e];
+        }
+        if (st > 1) return fail(p, k, C_GET, j, 0, st);
+    }
+    return 0;
+}
+
+/* One communication step (or an event trial: shift = 0). 0 on success; else the worst status, with
+ * err_* naming the component (index into slots), the call, the port and the element. */
+EXPORT int cs_step(cs_plan *p) {
+    int st;
+    p->err_call = C_NONE;
+    for (int k = 0; k < p->n_slots; k++) {
+        cs_slot *s = p->slots[k];
+        if (p->shift) {
+            memcpy(s->last, s->start, s->n_values * sizeof(double));
+            memcpy(s->start, s->values, s->n_values * sizeof(double));
+            s->n_snap += 1;
+        }
+        s->stepped = 0;
+    }
+    if (p->jacobi) {
+        for (int k = 0; k < p->n_slots; k++)
+            if ((st = transfer(p, k, p->slots[k])) != 0) return st;
+        for (int k = 0; k < p->n_slots; k++)
+            if ((st = do_step(p, k, p->slots[k])) != 0) return st;
+        for (int k = 0; k < p->n_slots; k++)
+            if ((st = read(p, k, p->slots[k])) != 0) return st;
+    } else {
+        for (int k = 0; k < p->n_slots; k++) {
+            cs_slot *s = p->slots[k];
+            if ((st = transfer(p, k, s)) != 0) return st;
+            if ((st = do_step(p, k, s)) != 0) return st;
+            if ((st = read(p, k, s)) != 0) return st;
+            s->stepped = 1;
+        }
+    }
+    return 0;
+}
