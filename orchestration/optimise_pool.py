@@ -114,6 +114,12 @@ class DaskPool:
         self.cluster = None
         dask.config.set({"distributed.worker.daemon": False, "distributed.admin.tick.limit": "1h"})
         if address is None:
+            # the local cluster's workers run one evaluation after another: no statistical profiler
+            # sampling their stacks every 10 ms, no work stealing, a slower system monitor (together
+            # 83 -> 80 ms per evaluation through the pool, one worker busy; the in-process
+            # evaluation was 66 ms)
+            dask.config.set({"distributed.worker.profile.enabled": False, "distributed.scheduler.work-stealing": False,
+                             "distributed.admin.system-monitor.interval": "10s"})
             self.cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                                         dashboard_address=":0", silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
