@@ -153,6 +153,11 @@ def _add_subcommands(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_impact)
 
+    def _set_text(text: str) -> str:
+        from .swing_cli import _parse_set
+        _parse_set(text)                  # checked as golfsim optimize --set checks it, passed on as text
+        return text
+
     p = sub.add_parser("bench", help="benchmarks (build, flight, impact, swing)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--repeat", type=integer(1, 1_000_000, "number of repetitions"), default=200,
@@ -160,6 +165,11 @@ def _add_subcommands(sub) -> None:
     p.add_argument("--optimize", action="store_true", help="time one full golfsim optimize at 1 and 2 workers")
     p.add_argument("--optimize-max-evals", type=integer(1, 10**7, "evaluation budget"), default=1500,
                    help="its evaluation budget (default 1500)")
+    p.add_argument("--optimize-x0", choices=("paper", "current"), default="paper",
+                   help="its first start: Table 8's guess (default) or the current swing (a re-optimisation, as a "
+                        "club study makes); the second start is random")
+    p.add_argument("--optimize-set", action="append", default=[], metavar="COMPONENT.NAME=VALUE", type=_set_text,
+                   help="fix a parameter for its evaluations, as golfsim optimize --set (e.g. another club)")
     p.set_defaults(func=cmd_bench)
 
     # a module that fails to import is a broken installation: an error, never a missing subcommand

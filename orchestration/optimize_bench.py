@@ -10,12 +10,14 @@ import time
 from pathlib import Path
 
 
-def _one(workers: int, method: str, max_evals: int, x0: str, seed: int, tmp: Path) -> dict:
+def _one(workers: int, method: str, max_evals: int, x0: str, seed: int, tmp: Path, sets=()) -> dict:
     from .optimize_cli import parse_optimize_args, run_optimize
     out = tmp / f"bench-{workers}.toml"
     # two starts at either worker count: the same evaluations, so T1 / (2 T2) compares like with like
     argv = ["optimize", "--workers", str(workers), "--max-evals", str(max_evals), "--x0", x0, "--seed", str(seed),
             "--starts", "2", "--quiet", "--no-log", "--out", str(out)] + (["--method", method] if method else [])
+    for kv in sets:
+        argv += ["--set", kv]
     a = parse_optimize_args(argv)
     t0 = time.perf_counter()
     code, s = run_optimize(a)
@@ -56,9 +58,12 @@ def run_optimize_bench(a) -> int:
     max_evals = a.optimize_max_evals
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        one = _one(1, method, max_evals, "paper", 0, tmp)
-        two = _one(2, method, max_evals, "paper", 0, tmp)
-    out = {"method": one["method"], "x0": "paper (Table 8) + 1 random start", "seed": 0, "stopped": one["stopped"],
+        x0, sets = getattr(a, "optimize_x0", "paper"), getattr(a, "optimize_set", [])
+        one = _one(1, method, max_evals, x0, 0, tmp, sets)
+        two = _one(2, method, max_evals, x0, 0, tmp, sets)
+    start = "paper (Table 8)" if x0 == "paper" else "the current swing"
+    out = {"method": one["method"], "x0": f"{start} + 1 random start", "seed": 0, "set": " ".join(sets) or "-",
+           "stopped": one["stopped"],
            "objective_m": one["objective_m"], "evaluations": one["evaluations"], "swings": one["swings"],
            "same_result_at_1_and_2_workers": one["objective_m"] == two["objective_m"]
            and one["evaluations"] == two["evaluations"],
@@ -73,7 +78,7 @@ def run_optimize_bench(a) -> int:
         print(json.dumps(out))
         return 0
     print("golfsim bench --optimize (one full optimisation, the paper's stopping rule)")
-    labels = {"method": "method", "x0": "start", "seed": "seed", "stopped": "stopped",
+    labels = {"method": "method", "x0": "start", "seed": "seed", "set": "fixed parameters", "stopped": "stopped",
               "objective_m": ("best objective (eq. 17)", "m"), "evaluations": "evaluations",
               "swings": "  of which swings simulated",
               "same_result_at_1_and_2_workers": "same result at 1 and 2 workers",

@@ -70,6 +70,7 @@ def test_foreign_package_with_our_import_name_is_named(tmp_path):
 @pytest.mark.parametrize("args, needle", [
     (["bench", "--repeat", "0"], "--repeat"),
     (["bench", "--repeat", "2.5"], "whole number"),
+    (["bench", "--optimize", "--optimize-set", "head_mass=0.2"], "COMPONENT.NAME=VALUE"),
     (["flight", "--ball-speed", "inf"], "not a finite number"),
     (["replay", "x.mcap", "--web-port", "70000"], "--web-port"),
     (["replay", "x.mcap", "--web-port", "http"], "whole number"),
