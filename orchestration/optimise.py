@@ -371,7 +371,7 @@ def run_pattern(start: Start, options: dict) -> None:
     p = start.run.problem
     prob = PymooProblem(n_var=p.n, n_obj=1, n_ieq_constr=1, xl=np.zeros(p.n), xu=np.ones(p.n))
     alg = PatternSearch(x0=p.to_u(start.x0), init_delta=options.get("init_delta", 0.25),
-                        init_rho=options.get("init_rho", 0.5))
+                        init_rho=options.get("init_rho", 0.5), step_size=options.get("step_size", 1.0))
     alg.setup(prob, termination=NoTermination(), seed=start.seed, verbose=False)
     while True:
         pop = alg.ask()

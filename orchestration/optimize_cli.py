@@ -216,6 +216,8 @@ def run_optimize(a) -> tuple[int, dict]:
             x0 = _read_x0(a.x0, problem, x_current)
         x0 = np.clip(x0, problem.lo, problem.hi)
         options = {"popsize": a.popsize} if a.popsize else {}
+        options.update({k: v for k, v in (("init_delta", a.init_delta), ("init_rho", a.init_rho),
+                                          ("step_size", a.step_size)) if v is not None})
         out = Path(a.out) if a.out else default_log_dir() / time.strftime("optimize-%Y%m%d-%H%M%S.toml")
         out.parent.mkdir(parents=True, exist_ok=True)
         check_output_file(out, "--out", ".toml")
@@ -378,6 +380,12 @@ def add_optimize_command(sub) -> None:
                    help=f"Table 8's simLength, the upper bound of the deactivation times (default {SWING_MAX_S} s, "
                         "the end of the simulated swing)")
     p.add_argument("--popsize", type=_positive_int, default=None, help="population size (cma, de)")
+    p.add_argument("--init-delta", type=_positive, default=None, metavar="D",
+                   help="pattern: pymoo PatternSearch init_delta, the first step as a fraction of each bound range (default 0.25)")
+    p.add_argument("--init-rho", type=_positive, default=None, metavar="R",
+                   help="pattern: init_rho, the step after k failed explorations is init_delta * R**k (default 0.5)")
+    p.add_argument("--step-size", type=_positive, default=None, metavar="S",
+                   help="pattern: step_size, the pattern move's length as a multiple of the last move (default 1)")
     p.add_argument("--checkpoint", metavar="FILE", help="checkpoint file (default RESULT with .ckpt.json)")
     p.add_argument("--resume", action="store_true", help="continue from --checkpoint")
     p.add_argument("--out", metavar="RESULT", help="result TOML (default logs/optimize-<time>.toml)")
