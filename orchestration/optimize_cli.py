@@ -181,6 +181,16 @@ def run_optimize(a) -> tuple[int, dict]:
     from .swing_cli import _read_params
 
     a.method = a.method or DEFAULT_METHOD
+    pattern_opts = [f for f, v in (("--init-delta", a.init_delta), ("--init-rho", a.init_rho),
+                                   ("--step-size", a.step_size)) if v is not None]
+    if pattern_opts and a.method != "pattern":
+        raise UsageError(f"{pattern_opts[0]} sets the pattern search; with --method {a.method} leave it out")
+    if a.popsize and a.method == "pattern":
+        raise UsageError("--popsize sets the population of cma and de; the pattern search has none (leave it out)")
+    if a.init_delta is not None and not a.init_delta <= 1.0:
+        raise UsageError(f"--init-delta {a.init_delta:g}: the first step is a fraction of each variable's range, in (0, 1]")
+    if a.init_rho is not None and not a.init_rho < 1.0:
+        raise UsageError(f"--init-rho {a.init_rho:g}: the step's contraction factor must be below 1 (e.g. 0.5)")
     base: dict[str, dict[str, float]] = {}
     if a.params:
         for comp, vals in _read_params(a.params).items():

@@ -153,6 +153,19 @@ def test_each_method_reaches_a_known_optimum_and_stops_by_the_1_cm_rule(method):
     assert all(p.order_violation_s(x) == 0.0 for x in pool.requests)      # broken order: never simulated
 
 
+@pytest.mark.parametrize("delta, rho", [(0.25, 0.5), (0.1, 0.25)])
+def test_the_pattern_search_takes_its_first_step_as_told(delta, rho):
+    """--init-delta/--init-rho reach pymoo: the first exploration moves one variable by
+    init_delta * init_rho of its range (pymoo: rho = init_rho ** failures, 1 before the first poll)."""
+    p = paper_problem()
+    pool = BowlPool(p, np.full(p.n, 0.5))
+    x0 = p.to_x(np.full(p.n, 0.4))
+    optimize(p, "pattern", pool, [0], [x0], max_evals=4, options={"init_delta": delta, "init_rho": rho})
+    du = p.to_u(pool.requests[1]) - p.to_u(pool.requests[0])
+    assert np.count_nonzero(np.abs(du) > 1e-12) == 1
+    assert np.max(np.abs(du)) == pytest.approx(delta * rho, rel=1e-9)      # to rounding of to_x/to_u
+
+
 def test_a_method_started_where_no_ball_is_legal_finds_its_way_back():
     p = paper_problem()
     u0 = np.full(p.n, 0.5)
@@ -285,6 +298,11 @@ def test_the_result_file_reproduces_its_swing_with_golfsim_swing(tmp_path, capsy
     (["--resume"], "--resume needs --checkpoint"),
     (["--max-evals", "0"], "at least 1"),
     (["--set", "golfer.no_such=1"], "no parameter 'no_such'"),
+    (["--method", "cma", "--init-delta", "0.1"], "sets the pattern search"),
+    (["--popsize", "8"], "the pattern search has none"),
+    (["--init-delta", "1.5"], "in (0, 1]"),
+    (["--init-rho", "1"], "below 1"),
+    (["--init-rho", "0"], "--init-rho"),
 ])
 def test_bad_input_is_one_line_and_exit_code_2(tmp_path, capsys, extra, needle):
     argv = ["optimize", "--quiet", "--workers", "1", "--out", str(tmp_path / "r.toml"), *extra]
