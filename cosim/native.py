@@ -97,7 +97,9 @@ def build(cc: str | None = None) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=lib.stem + "-", suffix=SHLIB_EXT, dir=out)
     os.close(fd)
-    cmd = [*shlex.split(cc), *CFLAGS, "-o", tmp, str(SOURCE), "-lm"]
+    # warnings are errors in CI and the tests, as for the FMUs (not in the digest: same binary)
+    werror = any(os.environ.get(k, "").lower() in ("1", "true", "yes") for k in ("CI", "GOLFSIM_WERROR"))
+    cmd = [*shlex.split(cc), *CFLAGS, *(["-Werror"] if werror else []), "-o", tmp, str(SOURCE), "-lm"]
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True)
     except OSError as e:
