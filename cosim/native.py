@@ -80,8 +80,14 @@ def choice() -> str:
 
 
 def _out_dir() -> Path:
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "golfsim" / "native"
+    """``$XDG_CACHE_HOME/golfsim/native``, beside the unpacked FMUs and checked the same way (a
+    library is loaded from it: a plain folder, this user's, no access for others)."""
+    from .fmu import _check_private, cache_root
+    root = cache_root()            # golfsim/fmu-unpacked, or this process's private temporary folder
+    d = (root.parent if root.name == "fmu-unpacked" else root) / "native"
+    d.mkdir(mode=0o700, exist_ok=True)
+    _check_private(d)
+    return d
 
 
 def build(cc: str | None = None) -> Path:
@@ -94,7 +100,6 @@ def build(cc: str | None = None) -> Path:
     lib = out / f"step_kernel-{digest}{SHLIB_EXT}"
     if lib.exists():
         return lib
-    out.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=lib.stem + "-", suffix=SHLIB_EXT, dir=out)
     os.close(fd)
     # warnings are errors in CI and the tests, as for the FMUs (not in the digest: same binary)
