@@ -178,7 +178,7 @@ def run_optimize(a) -> tuple[int, dict]:
     from .logpath import check_log_path, check_output_file, default_log_dir, release
     from .optimise import DEFAULT_METHOD, METHOD_LIBRARIES, ProblemError, optimize, paper_problem, spread
     from .optimise_pool import DaskPool, LocalPool, PoolError, models_of
-    from .swing_cli import _read_params
+    from .swing_cli import parameter_overrides
 
     a.method = a.method or DEFAULT_METHOD
     pattern_opts = [f for f, v in (("--init-delta", a.init_delta), ("--init-rho", a.init_rho),
@@ -191,12 +191,7 @@ def run_optimize(a) -> tuple[int, dict]:
         raise UsageError(f"--init-delta {a.init_delta:g}: the first step is a fraction of each variable's range, in (0, 1]")
     if a.init_rho is not None and not a.init_rho < 1.0:
         raise UsageError(f"--init-rho {a.init_rho:g}: the step's contraction factor must be below 1 (e.g. 0.5)")
-    base: dict[str, dict[str, float]] = {}
-    if a.params:
-        for comp, vals in _read_params(a.params).items():
-            base.setdefault(comp, {}).update(vals)
-    for comp, name, x in a.set or []:
-        base.setdefault(comp, {})[name] = x
+    base = parameter_overrides(a)
     if a.resume and not a.checkpoint:
         raise UsageError("--resume needs --checkpoint FILE (the file the interrupted run named)")
     try:

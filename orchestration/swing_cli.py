@@ -56,6 +56,17 @@ def _read_params(path: str) -> dict[str, dict[str, float | int | bool]]:
 _TOML_TYPES = {str: "a string", list: "a list", dict: "a table"}
 
 
+def parameter_overrides(a) -> dict[str, dict[str, float | int | bool]]:
+    """{component: {name: value}} from ``--params FILE`` then ``--set C.N=V`` (a --set wins)."""
+    out: dict[str, dict[str, float | int | bool]] = {}
+    if a.params:
+        for comp, vals in _read_params(a.params).items():
+            out.setdefault(comp, {}).update(vals)
+    for comp, name, x in a.set or []:
+        out.setdefault(comp, {})[name] = x
+    return out
+
+
 def _read_params_toml(p: Path) -> dict[str, dict[str, float | int | bool]]:
     import datetime as dt
     import tomllib
@@ -94,12 +105,7 @@ def cmd_swing(a) -> int:
     from cosim.fmu import FMUError, check_fmu_file
 
     from .drive import DriveError, drive
-    overrides: dict[str, dict[str, float]] = {}
-    if a.params:
-        for comp, vals in _read_params(a.params).items():
-            overrides.setdefault(comp, {}).update(vals)
-    for comp, name, x in a.set or []:
-        overrides.setdefault(comp, {})[name] = x
+    overrides = parameter_overrides(a)
     sources = {}
     for text in a.fmu or []:
         comp, _, path = text.partition("=")
