@@ -333,6 +333,7 @@ class Master:
         self._kernel = native.kernel()
         self._plan = CPlan(jacobi=int(self.settings.scheme == "jacobi"))
         self._plan_ptr = ctypes.pointer(self._plan)
+        self._plan_slots: dict[tuple[int, ...], ctypes.Array] = {}
         if self._kernel is not None:
             for s in self._slot_list:
                 s.to_native()
@@ -409,8 +410,12 @@ class Master:
         self.active = [self._slot(n) for n in names]
         self._all_roll_back = all(s.can_roll_back for s in self.active)
         self._active_fmus = tuple(s.fmu for s in self.active)
-        ptrs = (ctypes.POINTER(CSlot) * max(len(self.active), 1))(*[ctypes.pointer(s.c) for s in self.active])
-        self._plan.slots, self._plan.n_slots, self._plan_slots = ptrs, len(self.active), ptrs
+        key = tuple(s.index for s in self.active)
+        ptrs = self._plan_slots.get(key)        # built once per set of active components (the search
+        if ptrs is None:                        # switches to the flight for every candidate)
+            ptrs = self._plan_slots[key] = (ctypes.POINTER(CSlot) * max(len(key), 1))(
+                *[ctypes.pointer(s.c) for s in self.active])
+        self._plan.slots, self._plan.n_slots = ptrs, len(key)
 
     @property
     def step_kernel(self) -> str:
