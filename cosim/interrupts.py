@@ -34,12 +34,18 @@ def sigterm_as_interrupt() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
+_depth = 0          # deferred blocks open in the main thread (a nested one is inside the outer one's hold)
+
+
 @contextmanager
 def deferred(deliver: bool = True) -> Iterator[None]:
     """Hold SIGINT/SIGTERM that arrive inside the block; deliver them (in arrival order) after it
     (``deliver=False``: drop them, for a block that is already the answer to a first signal, e.g.
-    waiting for the threads that still run FMUs before they are freed)."""
-    if threading.current_thread() is not threading.main_thread():
+    waiting for the threads that still run FMUs before they are freed). A block inside another
+    one (the logger's chunk close inside its flush) delivers to the outer one's hold, so it holds
+    nothing itself and costs nothing (one with ``deliver=False`` still drops what it catches)."""
+    global _depth
+    if (_depth and deliver) or threading.current_thread() is not threading.main_thread():
         yield
         return
     caught: list[int] = []
@@ -52,9 +58,11 @@ def deferred(deliver: bool = True) -> Iterator[None]:
             signal.signal(s, h)
         yield
         return
+    _depth += 1
     try:
         yield
     finally:
+        _depth -= 1
         for s, h in previous.items():
             signal.signal(s, h)
         for s in caught[:1] if deliver else ():

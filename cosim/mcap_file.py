@@ -14,7 +14,7 @@ public record classes (``mcap.records``), as its ``Writer`` writes them: schemas
 the chunk where they are registered (so a file read front to back meets them before their
 messages) and repeated in the summary, every index and the statistics, the summary CRC. Chunks
 are uncompressed by default (``compression=""``, the spec's "none"), with the chunk record's CRC32
-of its records (1.7 ms for a drive's 5.4 MB); ``compression="lz4"`` compresses them (1.7:1 on a
+of its records (zlib-ng's SIMD CRC32 when installed: 0.4 ms for a drive's 6 MB, zlib's 1.6 ms); ``compression="lz4"`` compresses them (1.7:1 on a
 drive's doubles, for 8-11 ms of CPU a drive: docs/performance.md) and keeps the integrity in the
 LZ4 frame's content checksum (xxHash32, which every LZ4 frame decoder checks), the CRC32 left 0
 ("not computed"). Either way a damaged chunk is refused on reading
@@ -32,7 +32,6 @@ after it (``LogFile`` then knows the end of the last complete chunk).
 from __future__ import annotations
 
 import struct
-import zlib
 from dataclasses import dataclass
 
 import lz4.frame
@@ -54,6 +53,11 @@ from mcap.records import (
 )
 
 from .native import log_kernel
+
+try:            # CRC32 (the polynomial of zlib's and MCAP's) by zlib-ng's SIMD code: ~4x zlib's speed
+    from zlib_ng.zlib_ng import crc32
+except ImportError:          # pragma: no cover - zlib-ng is a dependency; the same checksum, slower
+    from zlib import crc32
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 #: a chunk's compression: "" (none, the default) or "lz4"
@@ -357,7 +361,7 @@ class BulkWriter:
             body = lz4.frame.compress(records, content_checksum=True)
             crc = 0
         else:
-            body, crc = records, zlib.crc32(records)     # the records as they are, one CRC32 call
+            body, crc = records, crc32(records)     # the records as they are, one CRC32 call
         n_body = len(body)
         t0, t1 = int(lts.min()), int(lts.max())
         comp = self.compression.encode()
@@ -449,8 +453,8 @@ class BulkWriter:
         for o in offsets:
             o.write(sb)
         summary = sb.end()
-        crc = zlib.crc32(summary)
-        crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 8 + 8 + 4, summary_start, summary_offset_start), crc)
+        crc = crc32(summary)
+        crc = crc32(struct.pack("<BQQQ", Opcode.FOOTER, 8 + 8 + 4, summary_start, summary_offset_start), crc)
         fb = RecordBuilder()
         Footer(summary_start=summary_start, summary_offset_start=summary_offset_start, summary_crc=crc).write(fb)
         self._write(summary + fb.end() + MCAP_MAGIC)

@@ -251,6 +251,21 @@ def _give_back(b: _Buffers) -> None:
         free.append(b)
 
 
+_JSON_LISTS: dict[tuple, str] = {}
+
+
+def _json_list(items: list) -> str:
+    """``json.dumps(items)`` of a list of strings, computed once per list (a session's drives
+    describe the same channels)."""
+    key = tuple(items)
+    got = _JSON_LISTS.get(key)
+    if got is None:
+        if len(_JSON_LISTS) > 1024:
+            _JSON_LISTS.clear()
+        got = _JSON_LISTS[key] = json.dumps(list(key))
+    return got
+
+
 def _signal_fields(fmi_names: list[str]) -> list[str]:
     """Protobuf field names of the signals (``time`` first), computed once per list of names."""
     key = tuple(fmi_names)
@@ -273,6 +288,14 @@ def _param_fields(fmi_names: list[str]) -> list[str]:
     return f
 
 
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """``idx`` as the slice it is when its positions are consecutive (a slice copies a block of
+    samples ~7x faster than the index array), else ``idx``."""
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
+
+
 class _ComponentLog:
     __slots__ = ("name", "schema", "channel", "buffers", "records", "buf", "vals", "tcol", "rowv", "rows", "n", "frames", "keep", "param_idx", "param_schema",
                  "param_channel", "params_written", "other_channel", "next_tf_t", "tf_tail")
@@ -285,7 +308,9 @@ class _ComponentLog:
         self.records, self.buf, self.vals, self.tcol, self.rowv = b.records, b.buf, b.vals, b.tcol, b.rowv
         self.rows = rows
         self.n = 0
-        self.keep = keep                  # positions of the logged signals in the master's value array
+        # positions of the logged signals in the master's value array: a slice when they are one
+        # run (the usual case: every variable but the parameters), copied without fancy indexing
+        self.keep = _as_slice(keep)
         self.frames: list[tuple[_FrameCodec, list[int], list[int]]] = []  # codec, pos cols, R cols
         self.param_idx: np.ndarray | None = None   # parameters: logged once, at the component's first sample
         self.param_schema: DoubleRecordSchema | None = None
@@ -405,10 +430,10 @@ class McapLogger(Observer):
             chan = w.register_channel(signals_topic(comp.name), "protobuf", sid, metadata={
                 "golfsim.kind": "signals",
                 "golfsim.component": comp.name,
-                "golfsim.fmi_names": json.dumps(fmi_names),
-                "golfsim.units": json.dumps([v.unit for v in sig_vars]),
-                "golfsim.causalities": json.dumps([v.causality for v in sig_vars]),
-                "golfsim.types": json.dumps([v.type for v in sig_vars]),
+                "golfsim.fmi_names": _json_list(fmi_names),
+                "golfsim.units": _json_list([v.unit for v in sig_vars]),
+                "golfsim.causalities": _json_list([v.causality for v in sig_vars]),
+                "golfsim.types": _json_list([v.type for v in sig_vars]),
                 **origin_md,
             })
             # rows: a full buffer is written at the next later instant, so the same instant's
@@ -419,7 +444,7 @@ class McapLogger(Observer):
             # search has chosen the ball): written live here, read only from a log cut short
             log.other_channel = w.register_channel(f"/{comp.name}/{PROVISIONAL_KIND}", "protobuf", sid, metadata={
                 "golfsim.kind": PROVISIONAL_KIND, "golfsim.component": comp.name,
-                "golfsim.fmi_names": json.dumps(fmi_names)})
+                "golfsim.fmi_names": _json_list(fmi_names)})
             self._comps.append(log)
             if par_vars:
                 pnames = [v.name for v in par_vars]
@@ -427,7 +452,7 @@ class McapLogger(Observer):
                 psid = w.register_schema(pschema.full_name, "protobuf", pschema.schema_data)
                 log.param_channel = w.register_channel(parameters_topic(comp.name), "protobuf", psid, metadata={
                     "golfsim.kind": "parameters", "golfsim.component": comp.name,
-                    "golfsim.fmi_names": json.dumps(pnames), "golfsim.units": json.dumps([v.unit for v in par_vars]),
+                    "golfsim.fmi_names": _json_list(pnames), "golfsim.units": _json_list([v.unit for v in par_vars]),
                     **origin_md})
                 log.param_schema = pschema
                 log.param_idx = np.array([v.index for v in par_vars], dtype=np.intp)
@@ -444,7 +469,7 @@ class McapLogger(Observer):
                     psid = w.register_schema(pschema.full_name, "protobuf", pschema.schema_data)
                     pchan = w.register_channel(parameters_topic(comp.name), "protobuf", psid, metadata={
                         "golfsim.kind": "parameters", "golfsim.component": comp.name,
-                        "golfsim.fmi_names": json.dumps(pnames), **origin_md})
+                        "golfsim.fmi_names": _json_list(pnames), **origin_md})
                     self._pending.append((t0, pchan, pschema.encode(np.array([numeric[p] for p in pnames]))))
 
         by_name = {c.name: i for i, c in enumerate(run.components)}
@@ -497,7 +522,7 @@ class McapLogger(Observer):
             self._write_due(close=False)
             n = 0
         c.tcol[n] = t
-        values.take(c.keep, out=c.rowv[n])
+        c.rowv[n][:] = values[c.keep]
         c.n = n + 1
         now = self._clock()
         if self._deadline == math.inf:        # the open chunk's first unsaved sample
