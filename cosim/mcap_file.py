@@ -163,6 +163,41 @@ def metadata_record(name: str, data: dict[str, str]) -> bytes:
                      pk(len(body)), body))
 
 
+def _str(value: str) -> bytes:
+    b = value.encode()
+    return struct.pack("<I", len(b)) + b
+
+
+def _str_map(data: dict[str, str]) -> bytes:
+    """A map<string, string>: its u32 byte length, then each key and value u32-prefixed."""
+    body = b"".join(_str(k) + _str(v) for k, v in data.items())
+    return struct.pack("<I", len(body)) + body
+
+
+def schema_record(sid: int, name: str, encoding: str, data: bytes) -> bytes:
+    """A Schema record (MCAP spec; the bytes ``mcap.records.Schema`` writes, tested): opcode,
+    length, ``id`` u16, ``name`` and ``encoding`` (u32-prefixed strings), ``data`` (u32-prefixed)."""
+    body = b"".join((struct.pack("<H", sid), _str(name), _str(encoding), struct.pack("<I", len(data)), data))
+    return struct.pack("<BQ", Opcode.SCHEMA, len(body)) + body
+
+
+def channel_record(cid: int, schema_id: int, topic: str, message_encoding: str, metadata: dict[str, str]) -> bytes:
+    """A Channel record (MCAP spec; the bytes ``mcap.records.Channel`` writes, tested): opcode,
+    length, ``id`` and ``schema_id`` u16, ``topic`` and ``message_encoding`` (u32-prefixed),
+    ``metadata`` (a map)."""
+    body = b"".join((struct.pack("<HH", cid, schema_id), _str(topic), _str(message_encoding), _str_map(metadata)))
+    return struct.pack("<BQ", Opcode.CHANNEL, len(body)) + body
+
+
+def chunk_index_record(c: ChunkIndex) -> bytes:
+    """A Chunk Index record (MCAP spec; the bytes ``mcap.records.ChunkIndex`` writes, tested)."""
+    offsets = b"".join(struct.pack("<HQ", k, v) for k, v in c.message_index_offsets.items())
+    body = b"".join((struct.pack("<QQQQI", c.message_start_time, c.message_end_time, c.chunk_start_offset,
+                                 c.chunk_length, len(offsets)), offsets, struct.pack("<Q", c.message_index_length),
+                     _str(c.compression), struct.pack("<QQ", c.compressed_size, c.uncompressed_size)))
+    return struct.pack("<BQ", Opcode.CHUNK_INDEX, len(body)) + body
+
+
 class BulkWriter:
     """MCAP writer (see the module docstring). ``add_messages(channels, log_times, blobs)`` appends a
     batch to the open chunk in the order given; ``close_chunk()`` writes the chunk (also done when
@@ -176,6 +211,7 @@ class BulkWriter:
         self.compression = compression
         self.schemas: dict[int, Schema] = {}
         self.channels: dict[int, Channel] = {}
+        self._records: dict[tuple[int, int], bytes] = {}    # (opcode, id) -> a schema's or channel's record
         self.chunk_indexes: list[ChunkIndex] = []
         self.attachment_indexes: list[AttachmentIndex] = []
         self.metadata_indexes: list[MetadataIndex] = []
@@ -197,24 +233,22 @@ class BulkWriter:
 
     def register_schema(self, name: str, encoding: str, data: bytes) -> int:
         sid = len(self.schemas) + 1
-        s = self.schemas[sid] = Schema(id=sid, name=name, encoding=encoding, data=data)
+        self.schemas[sid] = Schema(id=sid, name=name, encoding=encoding, data=data)
         self.stats.schema_count += 1
-        self._add_record(s)
+        rec = self._records[(Opcode.SCHEMA, sid)] = schema_record(sid, name, encoding, data)
+        self._put(rec)
         return sid
 
     def register_channel(self, topic: str, message_encoding: str, schema_id: int,
                          metadata: dict[str, str] | None = None) -> int:
         cid = len(self.channels) + 1
-        c = self.channels[cid] = Channel(id=cid, topic=topic, message_encoding=message_encoding,
-                                         schema_id=schema_id, metadata=dict(metadata or {}))
+        md = dict(metadata or {})
+        self.channels[cid] = Channel(id=cid, topic=topic, message_encoding=message_encoding, schema_id=schema_id,
+                                     metadata=md)
         self.stats.channel_count += 1
-        self._add_record(c)
+        rec = self._records[(Opcode.CHANNEL, cid)] = channel_record(cid, schema_id, topic, message_encoding, md)
+        self._put(rec)
         return cid
-
-    def _add_record(self, record) -> None:
-        b = RecordBuilder()
-        record.write(b)
-        self._put(b.end())
 
     def _reserve(self, n: int) -> None:
         """Room for n more bytes in the open chunk's buffer."""
@@ -439,14 +473,17 @@ class BulkWriter:
         def group(opcode, records) -> None:
             g0 = sb.count
             for r in records:
-                r.write(sb)
+                if isinstance(r, bytes):         # a record written by hand (the same bytes)
+                    sb.write(r)
+                else:
+                    r.write(sb)
             offsets.append(SummaryOffset(group_opcode=opcode, group_start=summary_start + g0,
                                          group_length=sb.count - g0))
 
-        group(Opcode.SCHEMA, self.schemas.values())
-        group(Opcode.CHANNEL, self.channels.values())
+        group(Opcode.SCHEMA, [self._records[(Opcode.SCHEMA, i)] for i in self.schemas])
+        group(Opcode.CHANNEL, [self._records[(Opcode.CHANNEL, i)] for i in self.channels])
         group(Opcode.STATISTICS, [self.stats])
-        group(Opcode.CHUNK_INDEX, self.chunk_indexes)
+        group(Opcode.CHUNK_INDEX, [chunk_index_record(c) for c in self.chunk_indexes])
         group(Opcode.ATTACHMENT_INDEX, self.attachment_indexes)
         group(Opcode.METADATA_INDEX, self.metadata_indexes)
         summary_offset_start = summary_start + sb.count
@@ -464,4 +501,5 @@ class BulkWriter:
         self.stream.write(data)
 
 
-__all__ = ["BulkWriter", "MESSAGE_HEAD", "MCAP_MAGIC", "COMPRESSIONS", "Packed", "metadata_record", "record_dtype"]
+__all__ = ["BulkWriter", "MESSAGE_HEAD", "MCAP_MAGIC", "COMPRESSIONS", "Packed", "metadata_record", "schema_record",
+           "channel_record", "chunk_index_record", "record_dtype"]

@@ -9,7 +9,15 @@ import pytest
 from mcap.reader import make_reader
 
 from golfsim.cosim import native
-from golfsim.cosim.mcap_file import Packed, _gather_reference, _Segments, metadata_record
+from golfsim.cosim.mcap_file import (
+    Packed,
+    _gather_reference,
+    _Segments,
+    channel_record,
+    chunk_index_record,
+    metadata_record,
+    schema_record,
+)
 from golfsim.cosim.mcap_layout import Composer, rotation_to_quaternion, rotation_to_quaternion_reference, small_varint
 
 lk = native.log_kernel()
@@ -96,6 +104,28 @@ def test_metadata_record_is_the_mcap_librarys():
     b = RecordBuilder()
     Metadata(name="parameters", metadata=data).write(b)
     assert metadata_record("parameters", data) == b.end()
+
+
+def test_schema_channel_and_chunk_index_records_are_the_mcap_librarys():
+    """The records the writer builds by hand against ``mcap.records``' own writing of the same
+    fields (non-ASCII text, empty strings and maps, large ids and offsets)."""
+    from mcap.records import Channel, ChunkIndex, RecordBuilder, Schema
+
+    def lib(rec) -> bytes:
+        b = RecordBuilder()
+        rec.write(b)
+        return b.end()
+    for data in (b"", bytes(range(256)) * 40):
+        assert schema_record(7, "golfsim.golfer.Signals", "protobuf", data) == lib(
+            Schema(id=7, name="golfsim.golfer.Signals", encoding="protobuf", data=data))
+    for md in ({}, {"golfsim.fmi_names": '["a", "b\\u00e9"]', "é": "", "": "x" * 500}):
+        assert channel_record(65535, 3, "/golfer/signals", "protobuf", md) == lib(
+            Channel(id=65535, schema_id=3, topic="/golfer/signals", message_encoding="protobuf", metadata=md))
+    for offs, comp in (({}, ""), ({1: 2**40 + 3, 65535: 17, 4: 0}, "lz4")):
+        ci = ChunkIndex(message_start_time=2**62 + 5, message_end_time=2**63 - 1, chunk_start_offset=12345,
+                        chunk_length=2**33, message_index_offsets=offs, message_index_length=99,
+                        compression=comp, compressed_size=2**32 + 1, uncompressed_size=7)
+        assert chunk_index_record(ci) == lib(ci)
 
 
 def _log(path):
