@@ -148,10 +148,26 @@ def _gather_reference(dst: np.ndarray, sources: list, src: np.ndarray, off: np.n
     return len(data)
 
 
+_METADATA: dict[tuple, bytes] = {}
+
+
 def metadata_record(name: str, data: dict[str, str]) -> bytes:
     """A Metadata record (MCAP spec; the bytes ``mcap.records.Metadata`` writes, tested): opcode,
     length, ``name`` (u32-prefixed string), ``metadata`` (a u32 byte length, then each key and value
-    u32-prefixed, in the dict's order)."""
+    u32-prefixed, in the dict's order). A large one (a run's parameters, ~300 entries) is built once
+    per content (a session's drives write the same)."""
+    if len(data) < 32:
+        return _metadata_record(name, data)
+    key = (name, *data.items())
+    rec = _METADATA.get(key)
+    if rec is None:
+        if len(_METADATA) > 64:
+            _METADATA.clear()
+        rec = _METADATA[key] = _metadata_record(name, data)
+    return rec
+
+
+def _metadata_record(name: str, data: dict[str, str]) -> bytes:
     pk = struct.Struct("<I").pack
     parts = []
     for k, v in data.items():
@@ -289,40 +305,43 @@ class BulkWriter:
         merged order by one gather (cosim/log_kernel.c ``lk_gather``; its Python reference without
         it), no Python object per message. Returns the number of messages added."""
         seg = _Segments([])
-        lts, chans, which = [], [], []
-        for i, (chan, lt, payload) in enumerate(streams):
+        lts, chans, counts = [], [], []
+        for chan, lt, payload in streams:
             n = len(lt)
             if n == 0:
                 continue
             lt = np.asarray(lt, dtype=np.int64)
-            ch = np.full(n, chan, dtype=np.int64)
             if isinstance(payload, np.ndarray):      # records (record_dtype): only their heads to fill
                 w = payload.dtype.itemsize
-                payload["head"][:n] = _heads(ch, lt, np.full(n, w - _HEAD_SIZE, dtype=np.int64))
+                head = payload["head"][:n]
+                head["op"], head["len"], head["channel"], head["seq"] = Opcode.MESSAGE, w - 9, chan, 0
+                head["log_time"], head["publish_time"] = lt, lt
                 src = seg.source(payload[:n].view(np.uint8))
-                seg.add(src, np.arange(n, dtype=np.int64) * w, w, src, 0, 0)
+                seg.add(src, np.arange(0, n * w, w, dtype=np.int64), w, src, 0, 0)
             else:
                 if isinstance(payload, tuple):       # (data, size): n messages of size bytes
                     data, size = payload
                     lengths = np.full(n, size, dtype=np.int64)
-                    starts = np.arange(n, dtype=np.int64) * size
+                    starts = np.arange(0, n * size, size, dtype=np.int64)
                 elif isinstance(payload, Packed):
                     data, starts, lengths = payload.data, payload.starts, payload.lengths
                 else:                                # a list of bytes
                     lengths = np.fromiter(map(len, payload), dtype=np.int64, count=n)
                     starts = np.cumsum(lengths) - lengths
                     data = b"".join(payload)
-                heads = seg.source(_heads(ch, lt, lengths).view(np.uint8))
+                heads = seg.source(_heads(chan, lt, lengths).view(np.uint8))
                 src = seg.source(np.frombuffer(data, dtype=np.uint8) if not isinstance(data, np.ndarray) else data)
-                seg.add(heads, np.arange(n, dtype=np.int64) * _HEAD_SIZE, _HEAD_SIZE, src, starts, lengths)
+                seg.add(heads, np.arange(0, n * _HEAD_SIZE, _HEAD_SIZE, dtype=np.int64), _HEAD_SIZE, src, starts,
+                        lengths)
             lts.append(lt)
-            chans.append(ch)
-            which.append(np.full(n, i, dtype=np.int64))
+            chans.append(chan)
+            counts.append(n)
         if not lts:
             return 0
-        all_lt = np.concatenate(lts)
-        order = np.lexsort((np.concatenate(which), all_lt))     # by log time, ties in stream order
-        self._append(np.concatenate(chans)[order], all_lt[order], *seg.arrays(order))
+        all_lt = np.concatenate(lts) if len(lts) > 1 else lts[0]
+        # by log time, ties in stream order (a stable sort of the streams one after the other)
+        order = np.argsort(all_lt, kind="stable")
+        self._append(np.repeat(np.array(chans, dtype=np.int64), counts)[order], all_lt[order], *seg.arrays(order))
         return len(order)
 
     def _append(self, channels: np.ndarray, log_times: np.ndarray, seg: tuple, lengths: np.ndarray) -> None:

@@ -104,6 +104,13 @@ def test_metadata_record_is_the_mcap_librarys():
     b = RecordBuilder()
     Metadata(name="parameters", metadata=data).write(b)
     assert metadata_record("parameters", data) == b.end()
+    # a large one is built once per content: the same bytes, and a changed value is seen
+    big = {f"golfer/k{i}": repr(i * 0.1) for i in range(300)}
+    for _ in range(2):
+        b = RecordBuilder()
+        Metadata(name="parameters", metadata=big).write(b)
+        assert metadata_record("parameters", big) == b.end()
+        big["golfer/k7"] = "changed"
 
 
 def test_schema_channel_and_chunk_index_records_are_the_mcap_librarys():
