@@ -108,14 +108,18 @@ def dense_candidates(tr: SwingTrace, ball_radius_m: float, spacing_m: float = CA
     """Clubhead states between communication points where the head is within band_m of its lowest
     point, about spacing_m of face travel apart: positions by cubic Hermite (positions + velocities),
     velocities linearly, orientation linearly then re-orthonormalised (its polar factor, in closed
-    form: :func:`blend_rotations`). The ball sits on
-    the face-centre normal, touching the face (the paper strikes at the projected CoM)."""
+    form: :func:`blend_rotations`). The band is the candidates' own (interpolated) head height within
+    band_m of the trace's lowest, so its edges do not move with the communication step (the
+    intervals that cross an edge are interpolated and cut there). The ball sits on the face-centre
+    normal, touching the face (the paper strikes at the projected CoM)."""
     y = tr.head_r[:, 1]
-    band = np.flatnonzero(y <= y.min() + band_m)
-    if band.size == 0:
+    y_top = y.min() + band_m
+    band = np.flatnonzero(y <= y_top)
+    if band.size == 0 or len(tr.t) < 2:
         z = np.zeros((0, 3))
         return Candidates(np.zeros(0), z, z, z, z, np.zeros((0, 3, 3)))
-    ks = np.arange(int(band[0]), int(min(band[-1], len(tr.t) - 2)) + 1)
+    # the intervals with a sample in the band: the one entering it too, and the one leaving it
+    ks = np.arange(max(int(band[0]) - 1, 0), int(min(band[-1], len(tr.t) - 2)) + 1)
     travel = np.linalg.norm(tr.face_r[ks + 1] - tr.face_r[ks], axis=1)
     n_sub = np.maximum(1, np.ceil(travel / spacing_m).astype(int))
     k = np.repeat(ks, n_sub)                                       # interval of each candidate
@@ -126,11 +130,15 @@ def dense_candidates(tr: SwingTrace, ball_radius_m: float, spacing_m: float = CA
     def herm(p, v0, v1):
         return h00 * p[k] + h10 * dt * v0 + h01 * p[k + 1] + h11 * dt * v1
 
+    head_r = herm(tr.head_r, tr.head_v[k], tr.head_v[k + 1])
+    inside = head_r[:, 1] <= y_top                                 # the band's edges, interpolated
+    k, s, dt, head_r = k[inside], s[inside], dt[inside], head_r[inside]
+    h00, h10, h01, h11 = h00[inside], h10[inside], h01[inside], h11[inside]
+
     def lin(a):
         return (1 - s) * a[k] + s * a[k + 1]
 
     face_v = tr.head_v + np.cross(tr.head_w, tr.face_r - tr.head_r)
-    head_r = herm(tr.head_r, tr.head_v[k], tr.head_v[k + 1])
     face_r = herm(tr.face_r, face_v[k], face_v[k + 1])
     n = lin(tr.face_n)
     n /= np.linalg.norm(n, axis=1, keepdims=True)

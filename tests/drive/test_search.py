@@ -59,11 +59,12 @@ def test_candidates_interpolate_the_trace(session):
     face = c.ball_r - 0.0213 * (c.ball_r - c.head_r) / np.linalg.norm(c.ball_r - c.head_r, axis=1)[:, None]
     assert np.max(np.linalg.norm(np.diff(c.ball_r, axis=0), axis=1)) < 0.0008
     assert len(c) > 900 and face.shape == c.ball_r.shape
-    # the band: every candidate within 4 cm of the lowest clubhead CoM point, plus the last interval's
-    # reach past the band's edge: one communication step of the head's vertical speed (1.3 mm for the
-    # default's +8° attack at 45 m/s) and 0.1 mm of Hermite overshoot
-    dt = float(np.max(np.diff(tr.t)))
-    assert np.all(c.head_r[:, 1] <= tr.head_r[:, 1].min() + 0.04 + np.abs(tr.head_v[:, 1]).max() * dt + 1e-4)
+    # the band: every candidate's own (interpolated) clubhead CoM within 4 cm of the lowest point, and
+    # the band reaches its edges: the last candidate within one candidate spacing's rise of it on the
+    # way up (the face travels <= 0.4 mm between candidates, so the head rises less than that)
+    top = tr.head_r[:, 1].min() + 0.04
+    assert np.all(c.head_r[:, 1] <= top)
+    assert c.head_r[-1, 1] > top - 0.0008
 
 
 def test_a_ball_is_legal_only_on_the_ground_or_a_legal_tee(session):
@@ -148,3 +149,23 @@ def test_blended_rotations_are_the_polar_factor_of_the_blend():
     np.testing.assert_allclose(blend_rotations(R0, R1, s), ref, rtol=0, atol=1e-13)
     np.testing.assert_allclose(blend_rotations(R0, R1, np.zeros(n)), R0, rtol=0, atol=1e-15)
     np.testing.assert_allclose(blend_rotations(R0, R1, np.ones(n)), R1, rtol=0, atol=1e-13)
+
+
+def test_the_best_strike_does_not_move_with_the_communication_step():
+    """The strike search's band is cut at its interpolated 4 cm edge, so the best strike of the default
+    swing is the same strike at 0.2 ms (the default step) and at the 0.1 ms reference: issue 27's
+    accuracy rule, clubhead speed within 0.01 % and carry within 2 cm (measured: +0.0008 %, +0.6 cm;
+    before the cut, +0.011 % and +26 cm: the band reached one step past its edge, and F's best strike
+    sits on it)."""
+    from golfsim.orchestration.drive.session import DriveSession
+    from golfsim.orchestration.drive.system import load_golf_system
+    out = {}
+    for h in (2e-4, 1e-4):
+        system = load_golf_system()
+        system.settings.step_size = h
+        with DriveSession(None, system=system) as s:
+            out[h] = s.evaluate()
+    fine, default = out[1e-4], out[2e-4]
+    assert fine.feasible and default.feasible
+    assert abs(default.clubhead_speed_mps / fine.clubhead_speed_mps - 1) < 1e-4     # the rule's 0.01 %
+    assert abs(default.carry_m - fine.carry_m) < 0.02                               # the rule's 2 cm
