@@ -251,6 +251,59 @@ def _give_back(b: _Buffers) -> None:
         free.append(b)
 
 
+@dataclass(frozen=True)
+class _Layout:
+    """What a component's channels are made of, from its variables alone: the signals (every variable
+    but the parameters, in index order) and the parameters, their schemas and JSON descriptions."""
+
+    schema: DoubleRecordSchema
+    keep: np.ndarray
+    names_json: str
+    units_json: str
+    causalities_json: str
+    types_json: str
+    signal_index: dict
+    param_schema: DoubleRecordSchema | None
+    param_idx: np.ndarray | None
+    param_names_json: str
+    param_units_json: str
+
+
+_LAYOUTS: dict[tuple[str, int], tuple[tuple, _Layout]] = {}
+
+
+def _layout(name: str, variables: tuple) -> _Layout:
+    """The component's :class:`_Layout`, built once per variable list (the master hands a session's
+    drives the same tuple of VariableInfo; it is kept with the entry, so its id is not reused)."""
+    key = (name, id(variables))
+    got = _LAYOUTS.get(key)
+    if got is not None and got[0] is variables:
+        return got[1]
+    if [v.index for v in variables] != list(range(len(variables))):
+        raise McapLogError(f"{name}: variable indices are not 0..n-1 in order")
+    pkg = f"{SCHEMA_PACKAGE}.{sanitize_package(name)}"
+    # every variable but the parameters at every sample; the parameters once
+    sig_vars = [v for v in variables if v.causality != "parameter"]
+    par_vars = [v for v in variables if v.causality == "parameter"]
+    fmi_names = [v.name for v in sig_vars]
+    pnames = [v.name for v in par_vars]
+    lay = _Layout(
+        schema=_schema(f"{pkg}.Signals", _signal_fields(fmi_names)),
+        keep=np.array([v.index for v in sig_vars], dtype=np.intp),
+        names_json=_json_list(fmi_names), units_json=_json_list([v.unit for v in sig_vars]),
+        causalities_json=_json_list([v.causality for v in sig_vars]), types_json=_json_list([v.type for v in sig_vars]),
+        signal_index={n: k for k, n in enumerate(fmi_names)},
+        param_schema=_schema(f"{pkg}.Parameters", _param_fields(pnames)) if par_vars else None,
+        param_idx=np.array([v.index for v in par_vars], dtype=np.intp) if par_vars else None,
+        param_names_json=_json_list(pnames), param_units_json=_json_list([v.unit for v in par_vars]))
+    if len(_LAYOUTS) > 256:
+        _LAYOUTS.clear()
+    if not isinstance(variables, tuple):         # a list can change: not kept
+        return lay
+    _LAYOUTS[key] = (variables, lay)
+    return lay
+
+
 _JSON_LISTS: dict[tuple, str] = {}
 
 
@@ -418,44 +471,36 @@ class McapLogger(Observer):
 
         for comp in run.components:
             pkg = f"{SCHEMA_PACKAGE}.{sanitize_package(comp.name)}"
-            if [v.index for v in comp.variables] != list(range(len(comp.variables))):
-                raise McapLogError(f"{comp.name}: variable indices are not 0..n-1 in order")
-            # every variable but the parameters at every sample; the parameters once (below)
-            sig_vars = [v for v in comp.variables if v.causality != "parameter"]
-            par_vars = [v for v in comp.variables if v.causality == "parameter"]
-            fmi_names = [v.name for v in sig_vars]
-            fields = _signal_fields(fmi_names)
-            schema = _schema(f"{pkg}.Signals", fields)
+            lay = _layout(comp.name, comp.variables)
+            schema = lay.schema
             sid = w.register_schema(schema.full_name, "protobuf", schema.schema_data)
             chan = w.register_channel(signals_topic(comp.name), "protobuf", sid, metadata={
                 "golfsim.kind": "signals",
                 "golfsim.component": comp.name,
-                "golfsim.fmi_names": _json_list(fmi_names),
-                "golfsim.units": _json_list([v.unit for v in sig_vars]),
-                "golfsim.causalities": _json_list([v.causality for v in sig_vars]),
-                "golfsim.types": _json_list([v.type for v in sig_vars]),
+                "golfsim.fmi_names": lay.names_json,
+                "golfsim.units": lay.units_json,
+                "golfsim.causalities": lay.causalities_json,
+                "golfsim.types": lay.types_json,
                 **origin_md,
             })
             # rows: a full buffer is written at the next later instant, so the same instant's
             # samples (and a repeated time, at an event) still fit
-            log = _ComponentLog(comp.name, schema, chan, self.flush_every + 4,
-                                np.array([v.index for v in sig_vars], dtype=np.intp))
+            log = _ComponentLog(comp.name, schema, chan, self.flush_every + 4, lay.keep)
             # samples that may be superseded (the swing past where a strike may lie, before the strike
             # search has chosen the ball): written live here, read only from a log cut short
             log.other_channel = w.register_channel(f"/{comp.name}/{PROVISIONAL_KIND}", "protobuf", sid, metadata={
                 "golfsim.kind": PROVISIONAL_KIND, "golfsim.component": comp.name,
-                "golfsim.fmi_names": _json_list(fmi_names)})
+                "golfsim.fmi_names": lay.names_json})
             self._comps.append(log)
-            if par_vars:
-                pnames = [v.name for v in par_vars]
-                pschema = _schema(f"{pkg}.Parameters", _param_fields(pnames))
+            if lay.param_schema is not None:
+                pschema = lay.param_schema
                 psid = w.register_schema(pschema.full_name, "protobuf", pschema.schema_data)
                 log.param_channel = w.register_channel(parameters_topic(comp.name), "protobuf", psid, metadata={
                     "golfsim.kind": "parameters", "golfsim.component": comp.name,
-                    "golfsim.fmi_names": _json_list(pnames), "golfsim.units": _json_list([v.unit for v in par_vars]),
+                    "golfsim.fmi_names": lay.param_names_json, "golfsim.units": lay.param_units_json,
                     **origin_md})
                 log.param_schema = pschema
-                log.param_idx = np.array([v.index for v in par_vars], dtype=np.intp)
+                log.param_idx = lay.param_idx
             elif comp.parameters:   # parameters given only as values (no parameter variables): at the start
                 numeric = {}
                 for k, v in comp.parameters.items():
@@ -477,7 +522,7 @@ class McapLogger(Observer):
             if fr.component not in by_name:
                 raise McapLogError(f"frame {fr.name!r}: no component {fr.component!r} in the run")
             comp = run.components[by_name[fr.component]]
-            index = {v.name: k for k, v in enumerate(v for v in comp.variables if v.causality != "parameter")}
+            index = _layout(comp.name, comp.variables).signal_index
             missing = [n for n in (*fr.position, *fr.rotation) if n not in index]
             if missing or len(fr.position) != 3 or len(fr.rotation) not in (0, 9):
                 raise McapLogError(f"frame {fr.name!r}: needs 3 position and 9 (or no: identity) rotation "
