@@ -27,14 +27,21 @@ one buffer. Only the timestamp and the metadata (a few bytes, variable length) a
 """
 from __future__ import annotations
 
+import ctypes
+
 import numpy as np
 
 from .mcap_file import Packed
 from .mcap_layout import (
+    _FAILED,
     Composer,
+    ValueProgram,
+    _rows_view,
     _timestamp_field,
     foxglove_schema,
     rotation_to_quaternion,
+    select,
+    sim_time_field,
     small_varint,
     timestamp_fields,
 )
@@ -55,8 +62,7 @@ _BYTE = [bytes((i,)) for i in range(128)]
 
 def _metadata_field(t: float) -> bytes:
     """SceneEntity field 6 (KeyValuePair key 1, value 2): sim_time_s = repr(t) (< 32 characters)."""
-    v = repr(float(t)).encode()
-    return b"\x32" + bytes((len(v) + 14,)) + _MD_KEY + bytes((len(v),)) + v
+    return sim_time_field(repr(float(t)))
 
 
 def _rgba(color, alpha: float = 1.0):
@@ -80,9 +86,10 @@ class _Sentinels:
 
 class _EntityCodec:
     """One item's SceneEntity as a fixed template (without timestamp and metadata) + the function
-    giving its variable doubles, in template order, for a block of samples."""
+    giving its variable doubles, in template order, for a block of samples (numpy), and the same as a
+    :class:`ValueProgram` (compiled; the same doubles, tests/cosim/test_log_kernel.py)."""
 
-    def __init__(self, entity_msg, sentinels: _Sentinels, values):
+    def __init__(self, entity_msg, sentinels: _Sentinels, values, program: ValueProgram):
         self.template = entity_msg.SerializeToString()
         offsets = []
         for v in sentinels.values:
@@ -94,6 +101,9 @@ class _EntityCodec:
         self.offsets = np.array(offsets, dtype=np.intp)
         self.size = len(self.template)
         self.values = values             # block (n, 1 + n_signals) -> (n, len(offsets)) float64
+        if program.nv != len(offsets):
+            raise AssertionError(f"scene template: {len(offsets)} doubles, its program {program.nv}")
+        self.program = program
 
 
 class _ComponentCodec:
@@ -104,16 +114,46 @@ class _ComponentCodec:
     def __init__(self, codecs: list[_EntityCodec]):
         self.codecs = codecs
         self.composer = Composer(0x12, [c.template for c in codecs], [c.offsets.tolist() for c in codecs])
+        self.program = ValueProgram()
+        for c in codecs:
+            self.program.extend(c.program)
 
     def values(self, block: np.ndarray) -> np.ndarray:
-        """(n, every entity's doubles in template order)."""
+        """(n, every entity's doubles in template order), numpy (the reference of ``program``)."""
         return np.hstack([c.values(block) for c in self.codecs])
+
+    def updates(self, block: np.ndarray, log_ns: np.ndarray, rows: np.ndarray | None) -> Packed:
+        """The SceneUpdates of the rows ``rows`` of the block (all: None), compiled: the entities'
+        values by the program, the messages with their heads (timestamp, ``sim_time_s`` = repr of the
+        sample time) by :meth:`Composer.compose_stamped`; :func:`_scene_updates` without the helpers."""
+        vals = self.program.run(block, rows)
+        if vals is None:
+            sb, sl = (block, log_ns) if rows is None else (block[rows], log_ns[rows])
+            return _scene_updates(self, sb, sl)
+        t = block[:, 0] if rows is None else block[rows, 0]
+        lt = log_ns if rows is None else log_ns[rows]
+        return self.composer.compose_stamped(lt, vals, list(map(repr, t.tolist())))
+
+
+_CC: dict[tuple[int, ...], _ComponentCodec] = {}
+
+
+def _component_codec(codecs: list[_EntityCodec]) -> _ComponentCodec:
+    """The entity codecs' :class:`_ComponentCodec`, built once per process (the codecs are too)."""
+    key = tuple(map(id, codecs))
+    got = _CC.get(key)
+    if got is None:              # (a cached one keeps its codecs alive: their ids are not reused)
+        if len(_CC) > 64:
+            _CC.clear()
+        got = _CC[key] = _ComponentCodec(codecs)
+    return got
 
 
 def _scene_updates(cc: _ComponentCodec, sb: np.ndarray, sl: np.ndarray) -> Packed:
     """One SceneUpdate per sample row: per entity, field 2 (entities) = tag, length, the entity's
     timestamp and metadata (the same head for all of a message's entities) and its template with
-    the sample's values (``cc.composer``), the messages packed one after the other."""
+    the sample's values (``cc.composer``), the messages packed one after the other (the Python
+    reference of :meth:`_ComponentCodec.updates`)."""
     key = _MD_KEY
     heads = [b"".join((ts, b"\x32", _BYTE[len(v) + 14], key, _BYTE[len(v)], v))   # = ts + _metadata_field(t)
              for ts, v in zip(timestamp_fields(sl), [repr(t).encode() for t in sb[:, 0].tolist()])]
@@ -172,12 +212,74 @@ class _TrailState:
         entity = self.head + _timestamp_field(lt) + _metadata_field(t) + _len(0x5A, line)   # lines: field 11
         return _len(0x12, entity)                # SceneUpdate.entities: field 2
 
-    def encode(self, block: np.ndarray, log_ns: np.ndarray) -> tuple[list[int], Packed]:
-        """The trail's messages due in this block, packed: each one joined once from its parts (the
-        points' records as views of the records so far, not copied per message)."""
+    def encode(self, block: np.ndarray, log_ns: np.ndarray) -> tuple[np.ndarray, Packed]:
+        """The trail's messages due in this block (their log times, the messages packed): compiled
+        (``lk_select_sorted``, ``lk_trail``: the messages below ``max_points`` written in C from the
+        points' records so far), or :meth:`encode_reference` (the same bytes)."""
+        from .native import log_kernel
+
+        lk = log_kernel()
+        if lk is None:
+            return self.encode_reference(block, log_ns)
+        block, stride = _rows_view(block)
+        log_ns = np.ascontiguousarray(log_ns, dtype=np.int64)
+        n_before = self.n_points
+        self._add_points(block)
+        n = len(block)
+        sel = np.empty(n, dtype=np.int64)
+        nx = ctypes.c_double(self.next_t)
+        m = lk.select_sorted(block.ctypes.data, n, stride, ctypes.byref(nx), self.interval_s, sel.ctypes.data)
+        self.next_t = nx.value
+        sel = sel[:m]
+        self.last = (int(log_ns[-1]), float(block[-1, 0]))
+        lts = log_ns[sel]
+        self.sent_last = m > 0 and int(lts[-1]) == self.last[0]
+        if m == 0:
+            return lts, Packed(b"", np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
+        # below max_points: in C; beyond (subsampled, each its own points): by message()
+        m_c = int(np.searchsorted(sel, self.item.max_points - n_before, side="left"))   # n_pts <= max_points
+        times = block[sel, 0].tolist()
+        w = self.point_dtype.itemsize
+        parts_c = None
+        if m_c:
+            text = " ".join(map(repr, times[:m_c])).encode()
+            n_last = n_before + int(sel[m_c - 1]) + 1
+            cap = m_c * (len(self.head) + len(self.line_head) + 128 + n_last * w)
+            out = np.empty(cap, dtype=np.uint8)
+            off = np.empty(m_c + 1, dtype=np.int64)
+            recs = np.frombuffer(self.point_records, dtype=np.uint8)
+            total = lk.trail(m_c, sel.ctypes.data, log_ns.ctypes.data, ctypes.cast(text, ctypes.c_void_p).value,
+                             len(text), n_before, ctypes.cast(self.head, ctypes.c_void_p).value, len(self.head),
+                             ctypes.cast(self.line_head, ctypes.c_void_p).value, len(self.line_head),
+                             recs.ctypes.data, w, out.ctypes.data, cap, off.ctypes.data)
+            del recs                                 # no view of the records left (they grow next time)
+            if total == _FAILED:
+                raise AssertionError("the trail's messages did not fit their buffer")
+            parts_c = (out[:total], off)
+        if m_c == m:
+            data, off = parts_c
+            return lts, Packed(data, off[:-1], np.diff(off))
+        allp = np.concatenate(self.points)
+        msgs = [self.message(allp[:n_before + int(i) + 1], int(log_ns[i]), ti)
+                for i, ti in zip(sel[m_c:].tolist(), times[m_c:])]
+        ln = np.array(([] if parts_c is None else np.diff(parts_c[1]).tolist()) + list(map(len, msgs)), dtype=np.int64)
+        data = b"".join(([] if parts_c is None else [parts_c[0].tobytes()]) + msgs)
+        return lts, Packed(data, np.cumsum(ln) - ln, ln)
+
+    @property
+    def n_points(self) -> int:
+        return len(self.point_records) // self.point_dtype.itemsize
+
+    def _add_points(self, block: np.ndarray) -> np.ndarray:
         p = block[:, self.cols]
         self.points.append(p.copy())
         self.point_records += self.records(p)       # every point's record so far, in order
+        return p
+
+    def encode_reference(self, block: np.ndarray, log_ns: np.ndarray) -> tuple[np.ndarray, Packed]:
+        """:meth:`encode` in Python: each message joined once from its parts (the points' records as
+        views of the records so far, not copied per message)."""
+        p = self._add_points(block)
         t = block[:, 0]
         lts, parts, lengths = [], [], []
         allp = None
@@ -212,7 +314,7 @@ class _TrailState:
         self.last = (int(log_ns[-1]), float(t[-1]))
         self.sent_last = bool(lts) and lts[-1] == self.last[0]
         ln = np.array(lengths, dtype=np.int64)
-        return lts, Packed(data, np.cumsum(ln) - ln, ln)
+        return np.array(lts, dtype=np.int64), Packed(data, np.cumsum(ln) - ln, ln)
 
     def finish(self) -> tuple[list[int], list[bytes]]:
         if self.sent_last or self.last is None:
@@ -246,12 +348,15 @@ class FoxgloveSceneWriter(ChannelWriter):
 
         self._channel = ctx.register_channel(self.topic, foxglove_schema(SceneUpdate), {"golfsim.kind": "scene"})
         by_name = {c: k for k, c in enumerate(ctx.components)}
+        columns: dict[int, dict[str, int]] = {}
         for item in self.scene.items:
             k = by_name.get(item.component)
             if k is None:
                 self.skipped.append((item.entity, f"component {item.component!r} not in the run"))
                 continue
-            cols = ctx.columns(k)
+            cols = columns.get(k)
+            if cols is None:
+                cols = columns[k] = ctx.columns(k)
             names = item_names(item)
             missing = [n for n in names if n not in cols]
             if missing:
@@ -268,7 +373,7 @@ class FoxgloveSceneWriter(ChannelWriter):
                         _CODECS.clear()
                     codec = _CODECS[key] = self._codec(item, cols)
                 self._codecs.setdefault(k, []).append(codec)
-        self._codecs = {k: _ComponentCodec(c) for k, c in self._codecs.items()}
+        self._codecs = {k: _component_codec(c) for k, c in self._codecs.items()}
 
     def _codec(self, item, cols: dict[str, int]) -> _EntityCodec:
         from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
@@ -283,7 +388,7 @@ class FoxgloveSceneWriter(ChannelWriter):
             for _ in item.points:
                 s.put_vec(line.points.add())
             idx = [cols[n] for p in item.points for n in p]
-            return _EntityCodec(ent, s, lambda b, idx=idx: b[:, idx])
+            return _EntityCodec(ent, s, lambda b, idx=idx: b[:, idx], ValueProgram().copy(idx))
         if isinstance(item, Points):
             d = 2.0 * item.radius
             for _ in item.points:
@@ -292,7 +397,7 @@ class FoxgloveSceneWriter(ChannelWriter):
                 sp.pose.orientation.w = 1.0
                 sp.size.x = sp.size.y = sp.size.z = d
             idx = [cols[n] for p in item.points for n in p]
-            return _EntityCodec(ent, s, lambda b, idx=idx: b[:, idx])
+            return _EntityCodec(ent, s, lambda b, idx=idx: b[:, idx], ValueProgram().copy(idx))
         if isinstance(item, Body):
             cube = ent.cubes.add(color=_rgba(item.color))
             s.put_vec(cube.pose.position)
@@ -301,7 +406,8 @@ class FoxgloveSceneWriter(ChannelWriter):
             pos = [cols[n] for n in item.position]
             rot = [cols[n] for n in item.rotation]
             return _EntityCodec(ent, s, lambda b: np.hstack(
-                [b[:, pos], rotation_to_quaternion(b[:, rot].reshape(len(b), 3, 3))]))
+                [b[:, pos], rotation_to_quaternion(b[:, rot].reshape(len(b), 3, 3))]),
+                ValueProgram().copy(pos).quaternion(rot))
         if isinstance(item, Arrow):
             arrow = ent.arrows.add(shaft_diameter=2.0 * item.radius, head_diameter=4.0 * item.radius,
                                    color=_rgba(item.color))
@@ -317,35 +423,28 @@ class FoxgloveSceneWriter(ChannelWriter):
                 q, length = _x_to(b[:, vec_])
                 L = (length * scale)[:, None]
                 return np.hstack([b[:, org], q, 0.8 * L, 0.2 * L])
-            return _EntityCodec(ent, s, arrow_values)
+            return _EntityCodec(ent, s, arrow_values, ValueProgram().copy(org).arrow(vec_, scale))
         raise TypeError(f"unknown scene item {item!r}")
 
     def encode(self, k: int, block: np.ndarray, log_ns: np.ndarray) -> list:
+        """Component k's SceneUpdates of the block (at most one per ``min_interval_s``: the first sample
+        at or after the next instant, :func:`~golfsim.cosim.mcap_layout.select`) and its trails'."""
         out = []
         codecs = self._codecs.get(k)
-        sb, sl = block, log_ns              # the samples drawn (block, log_ns: all, for the trails)
         if codecs:
+            rows = None                     # the samples drawn (None: all)
             if self.min_interval_s > 0:       # at most one update per min_interval_s of simulated time
-                sel = []
-                nxt = self._next_t.get(k, -np.inf)
-                iv = self.min_interval_s
-                for i, t in enumerate(block[:, 0].tolist()):     # (the first at or after nxt, in time order)
-                    if t >= nxt:
-                        sel.append(i)
-                        nxt = t + iv
-                self._next_t[k] = nxt
-                if not sel:
-                    codecs = None
-                elif len(sel) < len(block):
-                    sb, sl = block[sel], log_ns[sel]
-        if codecs:
-            msgs = _scene_updates(codecs, sb, sl)
-            if len(msgs.lengths):
-                out.append((self._channel, sl, msgs))
+                rows, self._next_t[k] = select(block[:, 0], self._next_t.get(k, -np.inf), self.min_interval_s)
+                if len(rows) == len(block):
+                    rows = None
+            if rows is None or len(rows):
+                msgs = codecs.updates(block, log_ns, rows)
+                if len(msgs.lengths):
+                    out.append((self._channel, log_ns if rows is None else log_ns[rows], msgs))
         for tr in self._trails.get(k, ()):
             lts, msgs = tr.encode(block, log_ns)
-            if lts:
-                out.append((self._channel, np.array(lts, dtype=np.int64), msgs))
+            if len(lts):
+                out.append((self._channel, lts, msgs))
         return out
 
     def finish(self) -> list:

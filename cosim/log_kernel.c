@@ -54,51 +54,53 @@ static double choice_key(double v) {
 /* numpy's np.maximum(a, 0.0): a NaN stays NaN */
 static double at_least_0(double a) { return (a >= 0.0 || isnan(a)) ? a : 0.0; }
 
-/* Row i of R: 9 doubles at R + i * stride (row-major 3 x 3) -> q[4 i .. 4 i + 3] = (x, y, z, w).
- * The reference (numpy): diag = (m00 + m11 + m22, m00, m11, m22); the first largest of them chooses
- * the formula (np.nan_to_num(d, nan=-inf)); s = sqrt(np.maximum(1 + d, 0)) * 2; the components as written there,
- * then divided by their norm sqrt(((x*x + y*y) + z*z) + w*w); w < 0 flips the sign of all four. */
-EXPORT void lk_quaternions(const double *R, uint64_t n, uint64_t stride, double *q) {
-    for (uint64_t i = 0; i < n; i++) {
-        const double *m = R + i * stride;
-        double m00 = m[0], m01 = m[1], m02 = m[2], m10 = m[3], m11 = m[4], m12 = m[5];
-        double m20 = m[6], m21 = m[7], m22 = m[8];
-        double d[4] = {m00 + m11 + m22, m00, m11, m22};
-        int c = 0;
-        double best = choice_key(d[0]);
-        for (int j = 1; j < 4; j++) {
-            double v = choice_key(d[j]);
-            if (v > best) {
-                best = v;
-                c = j;
-            }
+/* One rotation matrix m (row-major 3 x 3) -> o = (x, y, z, w). The reference (numpy): diag = (m00 +
+ * m11 + m22, m00, m11, m22); the first largest of them chooses the formula (np.nan_to_num(d,
+ * nan=-inf)); s = sqrt(np.maximum(1 + d, 0)) * 2; the components as written there, then divided by
+ * their norm sqrt(((x*x + y*y) + z*z) + w*w); w < 0 flips the sign of all four. */
+static void quaternion(const double *m, double *o) {
+    double m00 = m[0], m01 = m[1], m02 = m[2], m10 = m[3], m11 = m[4], m12 = m[5];
+    double m20 = m[6], m21 = m[7], m22 = m[8];
+    double d[4] = {m00 + m11 + m22, m00, m11, m22};
+    int c = 0;
+    double best = choice_key(d[0]);
+    for (int j = 1; j < 4; j++) {
+        double v = choice_key(d[j]);
+        if (v > best) {
+            best = v;
+            c = j;
         }
-        double x, y, z, w, s;
-        if (c == 0) {
-            double a = 1.0 + d[0];
-            s = sqrt(at_least_0(a)) * 2.0;
-            x = (m21 - m12) / s; y = (m02 - m20) / s; z = (m10 - m01) / s; w = 0.25 * s;
-        } else if (c == 1) {
-            double a = 1.0 + m00 - m11 - m22;
-            s = sqrt(at_least_0(a)) * 2.0;
-            x = 0.25 * s; y = (m01 + m10) / s; z = (m02 + m20) / s; w = (m21 - m12) / s;
-        } else if (c == 2) {
-            double a = 1.0 + m11 - m00 - m22;
-            s = sqrt(at_least_0(a)) * 2.0;
-            x = (m01 + m10) / s; y = 0.25 * s; z = (m12 + m21) / s; w = (m02 - m20) / s;
-        } else {
-            double a = 1.0 + m22 - m00 - m11;
-            s = sqrt(at_least_0(a)) * 2.0;
-            x = (m02 + m20) / s; y = (m12 + m21) / s; z = 0.25 * s; w = (m10 - m01) / s;
-        }
-        double norm = sqrt(((x * x + y * y) + z * z) + w * w);
-        x /= norm; y /= norm; z /= norm; w /= norm;
-        if (w < 0.0) {
-            x = -x; y = -y; z = -z; w = -w;
-        }
-        double *o = q + 4 * i;
-        o[0] = x; o[1] = y; o[2] = z; o[3] = w;
     }
+    double x, y, z, w, s;
+    if (c == 0) {
+        double a = 1.0 + d[0];
+        s = sqrt(at_least_0(a)) * 2.0;
+        x = (m21 - m12) / s; y = (m02 - m20) / s; z = (m10 - m01) / s; w = 0.25 * s;
+    } else if (c == 1) {
+        double a = 1.0 + m00 - m11 - m22;
+        s = sqrt(at_least_0(a)) * 2.0;
+        x = 0.25 * s; y = (m01 + m10) / s; z = (m02 + m20) / s; w = (m21 - m12) / s;
+    } else if (c == 2) {
+        double a = 1.0 + m11 - m00 - m22;
+        s = sqrt(at_least_0(a)) * 2.0;
+        x = (m01 + m10) / s; y = 0.25 * s; z = (m12 + m21) / s; w = (m02 - m20) / s;
+    } else {
+        double a = 1.0 + m22 - m00 - m11;
+        s = sqrt(at_least_0(a)) * 2.0;
+        x = (m02 + m20) / s; y = (m12 + m21) / s; z = 0.25 * s; w = (m10 - m01) / s;
+    }
+    double norm = sqrt(((x * x + y * y) + z * z) + w * w);
+    x /= norm; y /= norm; z /= norm; w /= norm;
+    if (w < 0.0) {
+        x = -x; y = -y; z = -z; w = -w;
+    }
+    o[0] = x; o[1] = y; o[2] = z; o[3] = w;
+}
+
+/* Row i of R: 9 doubles at R + i * stride (row-major 3 x 3) -> q[4 i .. 4 i + 3] = (x, y, z, w). */
+EXPORT void lk_quaternions(const double *R, uint64_t n, uint64_t stride, double *q) {
+    for (uint64_t i = 0; i < n; i++)
+        quaternion(R + i * stride, q + 4 * i);
 }
 
 static uint8_t *put_varint(uint8_t *o, uint64_t v) {
@@ -138,5 +140,255 @@ EXPORT uint64_t lk_compose(uint64_t n, const uint8_t *heads, const int64_t *head
         }
     }
     out_off[n] = (int64_t)(o - out);
+    return (uint64_t)(o - out);
+}
+
+/* ---- the Foxglove scene's and /tf's messages (cosim/foxglove_scene.py, cosim/mcap_log.py) ---- */
+
+/* Rows i of t (t[i * stride], in order) at or after the next instant: t >= *next - eps selects row i
+ * and moves the instant to t + iv (the references: the loops of FoxgloveSceneWriter.encode, eps = 0,
+ * and McapLogger._tf_rows, eps = 1e-9; mcap_layout.select_reference). The selected rows go to out;
+ * *next is the instant after them; returns their count. */
+EXPORT uint64_t lk_select(const double *t, uint64_t n, int64_t stride, double *next, double iv, double eps,
+                          int64_t *out) {
+    double nxt = *next;
+    uint64_t m = 0;
+    for (uint64_t i = 0; i < n; i++) {
+        double ti = t[(int64_t)i * stride];
+        if (ti >= nxt - eps) {
+            out[m++] = (int64_t)i;
+            nxt = ti + iv;
+        }
+    }
+    *next = nxt;
+    return m;
+}
+
+/* numpy's order of doubles for sorting and searchsorted: a < b, NaN after everything */
+static int np_less(double a, double b) { return a < b || (b != b && a == a); }
+
+/* np.searchsorted(t, v, side="left") for one key: numpy's bisection (npysort/binsearch.cpp) step for step */
+static uint64_t np_left(const double *t, uint64_t n, int64_t stride, double v) {
+    uint64_t lo = 0, hi = n;
+    while (lo < hi) {
+        uint64_t mid = lo + ((hi - lo) >> 1);
+        if (np_less(t[(int64_t)mid * stride], v))
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo;
+}
+
+/* The trail's rows (the reference: _TrailState.encode): i = searchsorted(t, *next); while i < n: row
+ * i, *next = t[i] + iv, i = max(i + 1, searchsorted(t, *next)). Returns the rows' count. */
+EXPORT uint64_t lk_select_sorted(const double *t, uint64_t n, int64_t stride, double *next, double iv,
+                                 int64_t *out) {
+    uint64_t m = 0, i = np_left(t, n, stride, *next);
+    while (i < n) {
+        out[m++] = (int64_t)i;
+        *next = t[(int64_t)i * stride] + iv;
+        uint64_t j = np_left(t, n, stride, *next);
+        i = j > i + 1 ? j : i + 1;
+    }
+    return m;
+}
+
+/* google.protobuf.Timestamp of ns >= 0 as the length-delimited field `tag` (mcap_layout._timestamp_field):
+ * tag, length, 0x08 seconds (if not 0), 0x10 nanoseconds (if not 0) */
+static uint8_t *put_stamp(uint8_t *o, uint64_t ns, uint8_t tag) {
+    uint8_t body[24], *b = body;
+    uint64_t sec = ns / 1000000000u, nanos = ns % 1000000000u;
+    if (sec) {
+        *b++ = 0x08;
+        b = put_varint(b, sec);
+    }
+    if (nanos) {
+        *b++ = 0x10;
+        b = put_varint(b, nanos);
+    }
+    *o++ = tag;
+    o = put_varint(o, (uint64_t)(b - body));
+    memcpy(o, body, (size_t)(b - body));
+    return o + (b - body);
+}
+
+/* SceneEntity field 6, the KeyValuePair sim_time_s = text (foxglove_scene._metadata_field) */
+static uint8_t *put_sim_time(uint8_t *o, const uint8_t *text, uint64_t len) {
+    static const uint8_t key[] = {0x0a, 0x0a, 's', 'i', 'm', '_', 't', 'i', 'm', 'e', '_', 's', 0x12};
+    *o++ = 0x32;
+    o = put_varint(o, len + 14);
+    memcpy(o, key, sizeof key);
+    o += sizeof key;
+    o = put_varint(o, len);
+    memcpy(o, text, (size_t)len);
+    return o + len;
+}
+
+/* The next of the texts separated by single spaces: its start *at, its length; *at moves past it. */
+static uint64_t next_text(const uint8_t *text, uint64_t text_len, uint64_t *at) {
+    uint64_t a = *at, e = a;
+    while (e < text_len && text[e] != ' ')
+        e++;
+    *at = e + 1;
+    return e - a;
+}
+
+/* lk_compose with the heads made here: head i = the timestamp field (stamp_tag) of lt[i] and, with a
+ * text (the sim_time_s texts of the messages separated by single spaces), the metadata field of text i
+ * (a Foxglove SceneUpdate's entities; without text a FrameTransforms batch). Writes at most cap bytes:
+ * returns the bytes written, or UINT64_MAX when they would not fit or the texts are too few. */
+EXPORT uint64_t lk_compose_stamped(uint64_t n, const int64_t *lt, uint64_t stamp_tag, const uint8_t *text,
+                                   uint64_t text_len, const double *vals, uint64_t nv, uint64_t n_items,
+                                   uint64_t tag, const uint8_t *tpl, const int64_t *tpl_off, const int64_t *dpos,
+                                   const int64_t *val_off, uint8_t *out, uint64_t cap, int64_t *out_off) {
+    uint8_t head[128];
+    uint64_t at = 0, tpl_size = (uint64_t)tpl_off[n_items];
+    uint8_t *o = out;
+    for (uint64_t i = 0; i < n; i++) {
+        uint8_t *h = put_stamp(head, (uint64_t)lt[i], (uint8_t)stamp_tag);
+        if (text) {
+            if (at > text_len)
+                return UINT64_MAX;
+            uint64_t start = at, len = next_text(text, text_len, &at);
+            if (len > 64)
+                return UINT64_MAX;
+            h = put_sim_time(h, text + start, len);
+        }
+        uint64_t lh = (uint64_t)(h - head);
+        if ((uint64_t)(o - out) + n_items * (11 + lh) + tpl_size > cap)
+            return UINT64_MAX;
+        out_off[i] = (int64_t)(o - out);
+        const double *v = vals + i * nv;
+        for (uint64_t e = 0; e < n_items; e++) {
+            int64_t t0 = tpl_off[e], t1 = tpl_off[e + 1];
+            *o++ = (uint8_t)tag;
+            o = put_varint(o, lh + (uint64_t)(t1 - t0));
+            memcpy(o, head, lh);
+            o += lh;
+            memcpy(o, tpl + t0, (size_t)(t1 - t0));
+            for (int64_t j = val_off[e]; j < val_off[e + 1]; j++)
+                memcpy(o + (dpos[j] - t0), v + j, 8);
+            o += t1 - t0;
+        }
+    }
+    out_off[n] = (int64_t)(o - out);
+    return (uint64_t)(o - out);
+}
+
+/* The value programs' operations (mcap_layout.ValueProgram): each writes the next doubles of a row */
+enum { OP_COPY = 0,      /* col: the row's value in column col */
+       OP_QUAT = 1,      /* c0..c8: the quaternion (x, y, z, w) of the rotation matrix in those columns */
+       OP_ARROW = 2,     /* c0 c1 c2 k: the quaternion rotating +x onto the vector v in columns c0..c2
+                            (foxglove_scene._x_to), then 0.8 L and 0.2 L, L = |v| * consts[k] */
+       OP_CONST = 3 };   /* k: consts[k] */
+
+/* foxglove_scene._x_to for one vector, numpy's operations in their order: length = sqrt((a a + b b) +
+ * c c), u = v / length, q = (0, -u2, u1, 1 + u0) / |q| (|q| not > 1e-9: (0, 0, 1, 0)), length 0: the
+ * identity */
+static double arrow(double a, double b, double c, double *q) {
+    double length = sqrt((a * a + b * b) + c * c);
+    double u0 = a / length, u1 = b / length, u2 = c / length;
+    double q1 = -u2, q2 = u1, q3 = 1.0 + u0;
+    double norm = sqrt(((0.0 * 0.0 + q1 * q1) + q2 * q2) + q3 * q3);
+    if (!(norm > 1e-9)) {
+        q[0] = 0.0; q[1] = 0.0; q[2] = 1.0; q[3] = 0.0;
+    } else {
+        q[0] = 0.0 / norm; q[1] = q1 / norm; q[2] = q2 / norm; q[3] = q3 / norm;
+    }
+    if (length == 0.0) {
+        q[0] = 0.0; q[1] = 0.0; q[2] = 0.0; q[3] = 1.0;
+    }
+    return length;
+}
+
+/* Rows rows[i] (NULL: row i) of block (row r at block + r * row_stride doubles) through the program
+ * (prog[0 .. n_prog), operations above) into out (m rows of nv doubles). Returns the doubles written
+ * per row (the caller checks it is nv), or UINT64_MAX for an unknown operation or more than nv. */
+EXPORT uint64_t lk_values(const double *block, uint64_t m, int64_t row_stride, const int64_t *rows,
+                          const int64_t *prog, uint64_t n_prog, const double *consts, double *out, uint64_t nv) {
+    uint64_t per_row = 0;
+    for (uint64_t i = 0; i < m; i++) {
+        const double *row = block + (rows ? rows[i] : (int64_t)i) * row_stride;
+        double *o = out + i * nv, *end = o + nv;
+        uint64_t p = 0;
+        while (p < n_prog) {
+            int64_t op = prog[p];
+            if (op == OP_COPY) {
+                if (o + 1 > end) return UINT64_MAX;
+                *o++ = row[prog[p + 1]];
+                p += 2;
+            } else if (op == OP_QUAT) {
+                double R[9];
+                if (o + 4 > end) return UINT64_MAX;
+                for (int j = 0; j < 9; j++)
+                    R[j] = row[prog[p + 1 + j]];
+                quaternion(R, o);
+                o += 4;
+                p += 10;
+            } else if (op == OP_ARROW) {
+                if (o + 6 > end) return UINT64_MAX;
+                double L = arrow(row[prog[p + 1]], row[prog[p + 2]], row[prog[p + 3]], o) * consts[prog[p + 4]];
+                o[4] = 0.8 * L;
+                o[5] = 0.2 * L;
+                o += 6;
+                p += 5;
+            } else if (op == OP_CONST) {
+                if (o + 1 > end) return UINT64_MAX;
+                *o++ = consts[prog[p + 1]];
+                p += 2;
+            } else {
+                return UINT64_MAX;
+            }
+        }
+        per_row = (uint64_t)(o - (out + i * nv));
+    }
+    return per_row;
+}
+
+/* The trail's messages (foxglove_scene._TrailState.encode, below max_points): message j of the rows
+ * sel[j] of a block whose first row is point n_before, its log time lt[sel[j]], its sim_time_s text the
+ * j-th of text (separated by single spaces), the n_before + sel[j] + 1 points' records so far:
+ * SceneUpdate field 2 = the entity's head, timestamp, metadata, field 11 (the line) = its head and the
+ * records. At most cap bytes: returns the bytes written, or UINT64_MAX. */
+EXPORT uint64_t lk_trail(uint64_t m, const int64_t *sel, const int64_t *lt, const uint8_t *text, uint64_t text_len,
+                         uint64_t n_before, const uint8_t *head, uint64_t head_len, const uint8_t *line_head,
+                         uint64_t line_head_len, const uint8_t *records, uint64_t rec_w, uint8_t *out, uint64_t cap,
+                         int64_t *out_off) {
+    uint8_t meta[160];
+    uint64_t at = 0;
+    uint8_t *o = out;
+    for (uint64_t j = 0; j < m; j++) {
+        if (at > text_len)
+            return UINT64_MAX;
+        uint64_t start = at, len = next_text(text, text_len, &at);
+        if (len > 64)
+            return UINT64_MAX;
+        uint8_t *h = put_stamp(meta, (uint64_t)lt[sel[j]], 0x0a);
+        h = put_sim_time(h, text + start, len);
+        uint64_t lm = (uint64_t)(h - meta);
+        uint64_t n_rec = (n_before + (uint64_t)sel[j] + 1) * rec_w;
+        uint64_t n_line = line_head_len + n_rec;
+        uint8_t vl[10];
+        uint64_t lvl = (uint64_t)(put_varint(vl, n_line) - vl);
+        uint64_t n_ent = head_len + lm + 1 + lvl + n_line;
+        if ((uint64_t)(o - out) + 11 + n_ent > cap)
+            return UINT64_MAX;
+        out_off[j] = (int64_t)(o - out);
+        *o++ = 0x12;
+        o = put_varint(o, n_ent);
+        memcpy(o, head, head_len);
+        o += head_len;
+        memcpy(o, meta, lm);
+        o += lm;
+        *o++ = 0x5a;
+        memcpy(o, vl, lvl);
+        o += lvl;
+        memcpy(o, line_head, line_head_len);
+        o += line_head_len;
+        memcpy(o, records, n_rec);
+        o += n_rec;
+    }
+    out_off[m] = (int64_t)(o - out);
     return (uint64_t)(o - out);
 }

@@ -4,6 +4,7 @@ fixed numpy record, rotation matrices as quaternions. The layout itself is descr
 :mod:`golfsim.cosim.mcap_log`; the readers are :mod:`golfsim.cosim.mcap_read`."""
 from __future__ import annotations
 
+import ctypes
 import functools
 from dataclasses import dataclass
 
@@ -111,6 +112,167 @@ def timestamp_fields(lt, tag: bytes = b"\x0a") -> list[bytes]:
     return out
 
 
+_SIM_TIME_KEY = b"\x0a\x0asim_time_s\x12"
+_FAILED = (1 << 64) - 1          # a compiled helper's "does not fit"
+
+
+def sim_time_field(text: str) -> bytes:
+    """SceneEntity field 6 (KeyValuePair key 1, value 2): sim_time_s = ``text`` (< 64 bytes)."""
+    v = text.encode()
+    return b"\x32" + bytes((len(v) + 14,)) + _SIM_TIME_KEY + bytes((len(v),)) + v
+
+
+def _rows_view(block: np.ndarray) -> tuple[np.ndarray, int]:
+    """(block as float64 rows whose columns are adjacent, the row stride in doubles): the block itself
+    where it already is one (the logger's buffers), else a contiguous copy."""
+    if block.dtype != np.float64 or block.ndim != 2 or block.strides[1] != 8 or block.strides[0] % 8:
+        block = np.ascontiguousarray(block, dtype=np.float64)
+    return block, block.strides[0] // 8 if len(block) > 1 else block.shape[1]
+
+
+def select(t: np.ndarray, nxt: float, interval_s: float, eps: float = 0.0) -> tuple[np.ndarray, float]:
+    """(rows of the times ``t``, in order, at or after the next instant, the instant after them): row i
+    is selected where ``t[i] >= nxt - eps``, and then the next instant is ``t[i] + interval_s`` (the
+    Foxglove scene's rate, eps = 0; ``/tf``'s, eps = 1e-9). Compiled (``lk_select``) or
+    :func:`select_reference` (the same rows and instant)."""
+    from .native import log_kernel
+
+    lk = log_kernel()
+    if lk is None:
+        return select_reference(t, nxt, interval_s, eps)
+    if t.dtype != np.float64 or t.ndim != 1 or t.strides[0] % 8:
+        t = np.ascontiguousarray(t, dtype=np.float64)
+    n = len(t)
+    out = np.empty(n, dtype=np.int64)
+    nx = ctypes.c_double(nxt)
+    m = lk.select(t.ctypes.data, n, t.strides[0] // 8 if n > 1 else 1, ctypes.byref(nx), interval_s, eps,
+                  out.ctypes.data)
+    return out[:m], nx.value
+
+
+def select_reference(t: np.ndarray, nxt: float, interval_s: float, eps: float = 0.0) -> tuple[np.ndarray, float]:
+    """:func:`select` in Python: the first sample at or after the next instant, in time order."""
+    sel = []
+    for i, ti in enumerate(t.tolist()):
+        if ti >= nxt - eps:
+            sel.append(i)
+            nxt = ti + interval_s
+    return np.array(sel, dtype=np.int64), nxt
+
+
+class ValueProgram:
+    """A sample row's doubles as a list of operations on its columns (the Foxglove scene's entities'
+    values, ``/tf``'s frames'), run over many rows by one compiled call (``lk_values``). Each
+    operation appends doubles: :meth:`copy` the columns' values; :meth:`quaternion` the (x, y, z, w) of
+    the rotation matrix in 9 columns (row-major, as :func:`rotation_to_quaternion`); :meth:`arrow` the
+    quaternion rotating +x onto the vector in 3 columns and 0.8 L, 0.2 L (L = its length x scale: a
+    Foxglove arrow's shaft and head, foxglove_scene._x_to); :meth:`const` fixed values. Its users keep
+    their numpy references (the same doubles bit for bit, tests/cosim/test_log_kernel.py)."""
+
+    COPY, QUAT, ARROW, CONST = range(4)
+
+    def __init__(self):
+        self._ops: list[int] = []
+        self._consts: list[float] = []
+        self.nv = 0
+
+    def _open(self) -> None:
+        if "_arrays" in self.__dict__ or "_max_col" in self.__dict__:
+            raise RuntimeError("a value program is not changed once it has run")
+
+    def copy(self, cols) -> ValueProgram:
+        self._open()
+        for c in cols:
+            self._ops += (self.COPY, int(c))
+        self.nv += len(cols)
+        return self
+
+    def quaternion(self, cols) -> ValueProgram:
+        self._open()
+        if len(cols) != 9:
+            raise ValueError("a rotation matrix is 9 columns")
+        self._ops += (self.QUAT, *map(int, cols))
+        self.nv += 4
+        return self
+
+    def arrow(self, cols, scale: float) -> ValueProgram:
+        self._open()
+        if len(cols) != 3:
+            raise ValueError("a vector is 3 columns")
+        self._ops += (self.ARROW, *map(int, cols), len(self._consts))
+        self._consts.append(float(scale))
+        self.nv += 6
+        return self
+
+    def const(self, values) -> ValueProgram:
+        self._open()
+        for v in values:
+            self._ops += (self.CONST, len(self._consts))
+            self._consts.append(float(v))
+        self.nv += len(values)
+        return self
+
+    def extend(self, other: ValueProgram) -> ValueProgram:
+        """This program followed by ``other``'s operations."""
+        self._open()
+        k = len(self._consts)
+        ops, p = other._ops, 0
+        while p < len(ops):
+            op = ops[p]
+            width = {self.COPY: 2, self.QUAT: 10, self.ARROW: 5, self.CONST: 2}[op]
+            piece = list(ops[p:p + width])
+            if op == self.ARROW:
+                piece[4] += k
+            elif op == self.CONST:
+                piece[1] += k
+            self._ops += piece
+            p += width
+        self._consts += other._consts
+        self.nv += other.nv
+        return self
+
+    @functools.cached_property
+    def _arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.array(self._ops, dtype=np.int64), np.array(self._consts + [0.0], dtype=np.float64)
+
+    def run(self, block: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray | None:
+        """(len(rows) or len(block), nv) doubles of the rows ``rows`` of ``block`` (all without), or
+        None without the compiled helpers (the caller's reference then)."""
+        from .native import log_kernel
+
+        lk = log_kernel()
+        if lk is None:
+            return None
+        block, stride = _rows_view(block)
+        if rows is not None:
+            rows = np.ascontiguousarray(rows, dtype=np.int64)
+            if len(rows) and (int(rows.min()) < 0 or int(rows.max()) >= len(block)):
+                raise IndexError("rows outside the block")
+        m = len(block) if rows is None else len(rows)
+        if m and self._max_col >= block.shape[1]:
+            raise IndexError(f"column {self._max_col} outside the block's {block.shape[1]}")
+        out = np.empty((m, self.nv))
+        if m == 0:
+            return out
+        ops, consts = self._arrays
+        got = lk.values(block.ctypes.data, m, stride, 0 if rows is None else rows.ctypes.data, ops.ctypes.data,
+                        len(ops), consts.ctypes.data, out.ctypes.data, self.nv)
+        if got != self.nv:
+            raise AssertionError(f"value program wrote {got} doubles a row, not {self.nv}")
+        return out
+
+    @functools.cached_property
+    def _max_col(self) -> int:
+        """The largest column the operations read (-1: none)."""
+        cols, p, ops = [-1], 0, self._ops
+        while p < len(ops):
+            op = ops[p]
+            n_cols, width = {self.COPY: (1, 2), self.QUAT: (9, 10), self.ARROW: (3, 5), self.CONST: (0, 2)}[op]
+            cols += ops[p + 1:p + 1 + n_cols]
+            p += width
+        return max(cols)
+
+
 class Composer:
     """Messages of a fixed layout: for each item in turn, the length-delimited field ``tag`` holding
     the message's head (its own bytes: a timestamp, metadata) and then the item's template with the
@@ -160,6 +322,47 @@ class Composer:
                            self.tag, self.tpl.ctypes.data, self.tpl_off.ctypes.data, self.dpos.ctypes.data,
                            self.val_off.ctypes.data, out.ctypes.data, off.ctypes.data)
         return Packed(out[:total], off[:-1], np.diff(off))
+
+    def compose_stamped(self, lt: np.ndarray, vals: np.ndarray, texts: list[str] | None = None):
+        """:meth:`compose` with the heads made from the log times ``lt`` (ns >= 0): head i = the
+        timestamp field of ``lt[i]`` (:func:`timestamp_fields`) and, with ``texts``, the SceneEntity
+        metadata ``sim_time_s`` = ``texts[i]`` (:func:`sim_time_field`; texts without spaces). By the
+        compiled helper (``lk_compose_stamped``: the heads written in C) or by :meth:`compose` of the
+        heads made in Python (the same bytes, tests/cosim/test_log_kernel.py)."""
+        from .mcap_file import Packed
+        from .native import log_kernel
+
+        n = len(lt)
+        lk = log_kernel()
+        if lk is None or n == 0:
+            heads = timestamp_fields(lt)
+            if texts is not None:
+                heads = [h + sim_time_field(x) for h, x in zip(heads, texts)]
+            return self.compose(heads, vals)
+        lt = np.ascontiguousarray(lt, dtype=np.int64)
+        vals = np.ascontiguousarray(vals, dtype="<f8").reshape(n, self.nv)
+        if texts is None:
+            text, text_len, text_addr = b"", 0, 0
+        else:
+            if len(texts) != n:
+                raise ValueError(f"{len(texts)} texts for {n} messages")
+            text = " ".join(texts).encode()
+            text_len, text_addr = len(text), ctypes.cast(text, ctypes.c_void_p).value
+        k = len(self.sizes)
+        cap = n * (k * (11 + 16 + 17 + 64) + int(self.tpl_off[-1]))
+        out = np.empty(cap, dtype=np.uint8)
+        off = np.empty(n + 1, dtype=np.int64)
+        total = lk.compose_stamped(n, lt.ctypes.data, 0x0a, text_addr, text_len, vals.ctypes.data, self.nv, k,
+                                   self.tag, self._addr[0], self._addr[1], self._addr[2], self._addr[3],
+                                   out.ctypes.data, cap, off.ctypes.data)
+        if total == _FAILED:
+            raise ValueError("compose_stamped: a text longer than 64 bytes, or too few texts")
+        return Packed(out[:total], off[:-1], np.diff(off))
+
+    @functools.cached_property
+    def _addr(self) -> tuple[int, int, int, int]:
+        """Addresses of the templates, their offsets, the doubles' positions, the items' value offsets."""
+        return (self.tpl.ctypes.data, self.tpl_off.ctypes.data, self.dpos.ctypes.data, self.val_off.ctypes.data)
 
     def _layout(self, lh: int) -> tuple[np.ndarray, np.ndarray]:
         """A message's bytes for heads of ``lh`` bytes, as positions in [head | templates | consts]:

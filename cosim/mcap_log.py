@@ -85,6 +85,7 @@ from .mcap_layout import (
     TF_TOPIC,
     Composer,
     StaticFrame,
+    ValueProgram,
     _frame_transforms_schema,
     _FrameCodec,
     _len_field,
@@ -93,6 +94,7 @@ from .mcap_layout import (
     log_time_ns,
     parameters_topic,
     rotation_to_quaternion,
+    select,
     signals_topic,
     small_varint,
     timestamp_fields,
@@ -816,21 +818,32 @@ class McapLogger(Observer):
 
     def _tf_rows(self, c: _ComponentLog, times: np.ndarray) -> np.ndarray:
         """Rows of the buffered samples that get /tf entries: the first at or after the component's
-        next /tf instant, then one per tf_interval_s."""
-        sel = []
-        nxt = c.next_tf_t
-        eps = 1e-9            # s, the log time's resolution: 0.0009 + 0.001 is not after 0.0019
-        iv = self.tf_interval_s
-        for i, t in enumerate(times.tolist()):       # the first at or after the next instant, in time order
-            if t >= nxt - eps:
-                sel.append(i)
-                nxt = t + iv
-        c.next_tf_t = nxt
-        return np.array(sel, dtype=np.intp)
+        next /tf instant, then one per tf_interval_s (:func:`~golfsim.cosim.mcap_layout.select`;
+        eps = 1e-9 s, the log time's resolution: 0.0009 + 0.001 is not after 0.0019)."""
+        sel, c.next_tf_t = select(times, c.next_tf_t, self.tf_interval_s, 1e-9)
+        return sel
 
     def _tf_values(self, c: _ComponentLog, vals: np.ndarray) -> np.ndarray:
         """The component's frames at sample rows ``vals``: (rows, 7 per frame: translation x, y, z,
-        quaternion x, y, z, w), every frame's quaternion in one call (identity without rotation)."""
+        quaternion x, y, z, w; identity without rotation), by the frames' compiled
+        :class:`ValueProgram` or :meth:`_tf_values_reference` (the same doubles)."""
+        key = tuple((tuple(pos), None if rot is None else tuple(rot)) for _, pos, rot in c.frames)
+        prog = _TF_PROGRAMS.get(key)
+        if prog is None:
+            if len(_TF_PROGRAMS) > 64:
+                _TF_PROGRAMS.clear()
+            prog = _TF_PROGRAMS[key] = ValueProgram()
+            for pos, rot in key:
+                prog.copy(pos)
+                if rot is None:
+                    prog.const((0.0, 0.0, 0.0, 1.0))
+                else:
+                    prog.quaternion(rot)
+        out = prog.run(vals)
+        return self._tf_values_reference(c, vals) if out is None else out
+
+    def _tf_values_reference(self, c: _ComponentLog, vals: np.ndarray) -> np.ndarray:
+        """:meth:`_tf_values` in numpy: every frame's quaternion in one call."""
         m = len(vals)
         out = np.empty((m, 7 * len(c.frames)))
         rot = [f[2] for f in c.frames if f[2] is not None]
@@ -848,13 +861,20 @@ class McapLogger(Observer):
 
     def _tf_composer(self, ks: tuple[int, ...]) -> Composer:
         """FrameTransforms of the frames of components ``ks`` (in order) and the static frames: per
-        frame a FrameTransform (field 1) = the instant's timestamp and the frame's tail."""
+        frame a FrameTransform (field 1) = the instant's timestamp and the frame's tail (built once
+        per process for the same frames: ``_TF_COMPOSERS``)."""
         got = self._tf_composers.get(ks)
         if got is None:
             codecs = [f[0] for k in ks for f in self._comps[k].frames]
-            got = self._tf_composers[ks] = Composer(
-                0x0a, [cd.template for cd in codecs] + list(self._static_tf),
-                [cd.positions for cd in codecs] + [[] for _ in self._static_tf])
+            templates = [cd.template for cd in codecs] + list(self._static_tf)
+            positions = [cd.positions for cd in codecs] + [[] for _ in self._static_tf]
+            key = (tuple(templates), tuple(map(tuple, positions)))
+            got = _TF_COMPOSERS.get(key)
+            if got is None:
+                if len(_TF_COMPOSERS) > 64:
+                    _TF_COMPOSERS.clear()
+                got = _TF_COMPOSERS[key] = Composer(0x0a, templates, positions)
+            self._tf_composers[ks] = got
         return got
 
     def _tf_stream(self, tf: list) -> tuple[int, np.ndarray, list[bytes] | Packed]:
@@ -867,7 +887,7 @@ class McapLogger(Observer):
                 len(lts0) < 2 or bool(np.all(np.diff(lts0) > 0))):
             comp = self._tf_composer(tuple(x[1] for x in tf))
             vals = np.hstack([x[2] for x in tf]) if len(tf) > 1 else tf[0][2]
-            return self._tf_channel, lts0.astype(np.int64), comp.compose(timestamp_fields(lts0), vals)
+            return self._tf_channel, lts0.astype(np.int64), comp.compose_stamped(lts0, vals)
         by_time: dict[int, list[bytes]] = {}
         for lts, k, v in tf:
             frames = self._comps[k].frames
@@ -887,6 +907,12 @@ class McapLogger(Observer):
                 parts += (b"\x0a", sv(lts_ + len(tail)), ts, tail)
             out.append(b"".join(parts))
         return self._tf_channel, np.array(times, dtype=np.int64), out
+
+
+#: /tf's value programs by the frames' columns, and its composers by the frames' templates: built
+#: once per process (a session's drives share them)
+_TF_PROGRAMS: dict[tuple, ValueProgram] = {}
+_TF_COMPOSERS: dict[tuple, Composer] = {}
 
 
 def _json_default(obj):

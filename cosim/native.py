@@ -8,7 +8,8 @@ Before the first call the library is checked: it must be compiled from the insta
 mirrors below (``cs_layout``); otherwise a warning and the Python step. ``GOLFSIM_STEP_KERNEL=python``
 chooses the Python step, ``=c`` makes a missing or mismatched library an error.
 
-``log_kernel()``: the MCAP logger's helpers (``log_kernel.c``: ``lk_gather``, ``lk_quaternions``),
+``log_kernel()``: the MCAP logger's helpers (``log_kernel.c``: ``lk_gather``, ``lk_quaternions``, the
+scene's and ``/tf``'s messages),
 checked the same way (its source's SHA-256), or None for their Python references (the same
 bytes, slower); ``GOLFSIM_STEP_KERNEL`` chooses for both.
 """
@@ -188,9 +189,10 @@ LOG_SOURCE = HERE / "log_kernel.c"
 
 
 class LogKernel:
-    """The loaded ``log_kernel.c``: ``gather(dst, n, addr, len)``, ``quaternions(R, n, stride, q)`` and
-    ``compose(...)``
-    (ctypes functions taking addresses; cosim/mcap_file.py and cosim/mcap_layout.py call them)."""
+    """The loaded ``log_kernel.c``: ``gather(dst, n, addr, len)``, ``quaternions(R, n, stride, q)``,
+    ``compose(...)``, ``compose_stamped(...)``, ``select(...)``, ``select_sorted(...)``, ``values(...)``
+    and ``trail(...)`` (ctypes functions taking addresses; cosim/mcap_file.py, cosim/mcap_layout.py and
+    cosim/foxglove_scene.py call them)."""
 
     def __init__(self, dll: ctypes.CDLL):
         sha = ctypes.CFUNCTYPE(ctypes.c_char_p)(("lk_source_sha256", dll))().decode()
@@ -203,6 +205,13 @@ class LogKernel:
         self.gather = ctypes.CFUNCTYPE(u64, p, u64, p, p)(("lk_gather", dll))
         self.quaternions = ctypes.CFUNCTYPE(None, p, u64, u64, p)(("lk_quaternions", dll))
         self.compose = ctypes.CFUNCTYPE(u64, u64, p, p, p, p, u64, u64, u64, p, p, p, p, p, p)(("lk_compose", dll))
+        i64, f8 = ctypes.c_int64, ctypes.c_double
+        self.select = ctypes.CFUNCTYPE(u64, p, u64, i64, p, f8, f8, p)(("lk_select", dll))
+        self.select_sorted = ctypes.CFUNCTYPE(u64, p, u64, i64, p, f8, p)(("lk_select_sorted", dll))
+        self.compose_stamped = ctypes.CFUNCTYPE(u64, u64, p, u64, p, u64, p, u64, u64, u64, p, p, p, p, p, u64, p)(
+            ("lk_compose_stamped", dll))
+        self.values = ctypes.CFUNCTYPE(u64, p, u64, i64, p, p, u64, p, p, u64)(("lk_values", dll))
+        self.trail = ctypes.CFUNCTYPE(u64, u64, p, p, p, u64, u64, p, u64, p, u64, p, u64, p, u64, p)(("lk_trail", dll))
 
 
 def _load_log() -> LogKernel:
