@@ -34,18 +34,21 @@ import numpy as np
 from .mcap_file import Packed
 from .mcap_layout import (
     _FAILED,
+    REPR_TIMES,
     Composer,
     ValueProgram,
     _rows_view,
+    _select_c,
     _timestamp_field,
     foxglove_schema,
     rotation_to_quaternion,
-    select,
+    select_reference,
     sim_time_field,
     small_varint,
     timestamp_fields,
 )
 from .mcap_log import ChannelWriter, WriterContext
+from .native import log_kernel
 from .scene_items import Arrow, Body, LineStrip, Points, Scene, Trail, item_names
 
 SCENE_TOPIC = "/scene"
@@ -122,17 +125,15 @@ class _ComponentCodec:
         """(n, every entity's doubles in template order), numpy (the reference of ``program``)."""
         return np.hstack([c.values(block) for c in self.codecs])
 
-    def updates(self, block: np.ndarray, log_ns: np.ndarray, rows: np.ndarray | None) -> Packed:
-        """The SceneUpdates of the rows ``rows`` of the block (all: None), compiled: the entities'
-        values by the program, the messages with their heads (timestamp, ``sim_time_s`` = repr of the
-        sample time) by :meth:`Composer.compose_stamped`; :func:`_scene_updates` without the helpers."""
-        vals = self.program.run(block, rows)
-        if vals is None:
+    def updates(self, lk, block: np.ndarray, log_ns: np.ndarray, rows: np.ndarray | None) -> Packed:
+        """The SceneUpdates of the rows ``rows`` of the block (all: None): compiled (``lk``, the loaded
+        helpers: the entities' values by ``program`` and the messages with their heads, timestamp and
+        ``sim_time_s`` = repr of the sample time, in one call, :meth:`Composer.compose_rows`), or
+        :func:`_scene_updates` (``lk`` None)."""
+        if lk is None:
             sb, sl = (block, log_ns) if rows is None else (block[rows], log_ns[rows])
             return _scene_updates(self, sb, sl)
-        t = block[:, 0] if rows is None else block[rows, 0]
-        lt = log_ns if rows is None else log_ns[rows]
-        return self.composer.compose_stamped(lt, vals, list(map(repr, t.tolist())))
+        return self.composer.compose_rows(lk, self.program, block, log_ns, rows, REPR_TIMES)
 
 
 _CC: dict[tuple[int, ...], _ComponentCodec] = {}
@@ -212,13 +213,13 @@ class _TrailState:
         entity = self.head + _timestamp_field(lt) + _metadata_field(t) + _len(0x5A, line)   # lines: field 11
         return _len(0x12, entity)                # SceneUpdate.entities: field 2
 
-    def encode(self, block: np.ndarray, log_ns: np.ndarray) -> tuple[np.ndarray, Packed]:
+    def encode(self, block: np.ndarray, log_ns: np.ndarray, lk=False) -> tuple[np.ndarray, Packed]:
         """The trail's messages due in this block (their log times, the messages packed): compiled
         (``lk_select_sorted``, ``lk_trail``: the messages below ``max_points`` written in C from the
-        points' records so far), or :meth:`encode_reference` (the same bytes)."""
-        from .native import log_kernel
-
-        lk = log_kernel()
+        points' records so far), or :meth:`encode_reference` (the same bytes). ``lk``: the loaded
+        helpers, None for the reference (looked up when not given)."""
+        if lk is False:
+            lk = log_kernel()
         if lk is None:
             return self.encode_reference(block, log_ns)
         block, stride = _rows_view(block)
@@ -248,10 +249,9 @@ class _TrailState:
             out = np.empty(cap, dtype=np.uint8)
             off = np.empty(m_c + 1, dtype=np.int64)
             recs = np.frombuffer(self.point_records, dtype=np.uint8)
-            total = lk.trail(m_c, sel.ctypes.data, log_ns.ctypes.data, ctypes.cast(text, ctypes.c_void_p).value,
-                             len(text), n_before, ctypes.cast(self.head, ctypes.c_void_p).value, len(self.head),
-                             ctypes.cast(self.line_head, ctypes.c_void_p).value, len(self.line_head),
-                             recs.ctypes.data, w, out.ctypes.data, cap, off.ctypes.data)
+            total = lk.trail(m_c, sel.ctypes.data, log_ns.ctypes.data, text, len(text), n_before, self.head,
+                             len(self.head), self.line_head, len(self.line_head), recs.ctypes.data, w,
+                             out.ctypes.data, cap, off.ctypes.data)
             del recs                                 # no view of the records left (they grow next time)
             if total == _FAILED:
                 raise AssertionError("the trail's messages did not fit their buffer")
@@ -429,20 +429,23 @@ class FoxgloveSceneWriter(ChannelWriter):
     def encode(self, k: int, block: np.ndarray, log_ns: np.ndarray) -> list:
         """Component k's SceneUpdates of the block (at most one per ``min_interval_s``: the first sample
         at or after the next instant, :func:`~golfsim.cosim.mcap_layout.select`) and its trails'."""
+        lk = log_kernel()
         out = []
         codecs = self._codecs.get(k)
         if codecs:
             rows = None                     # the samples drawn (None: all)
             if self.min_interval_s > 0:       # at most one update per min_interval_s of simulated time
-                rows, self._next_t[k] = select(block[:, 0], self._next_t.get(k, -np.inf), self.min_interval_s)
+                nxt = self._next_t.get(k, -np.inf)
+                rows, self._next_t[k] = (select_reference(block[:, 0], nxt, self.min_interval_s) if lk is None
+                                         else _select_c(lk, block[:, 0], nxt, self.min_interval_s, 0.0))
                 if len(rows) == len(block):
                     rows = None
             if rows is None or len(rows):
-                msgs = codecs.updates(block, log_ns, rows)
+                msgs = codecs.updates(lk, block, log_ns, rows)
                 if len(msgs.lengths):
                     out.append((self._channel, log_ns if rows is None else log_ns[rows], msgs))
         for tr in self._trails.get(k, ()):
-            lts, msgs = tr.encode(block, log_ns)
+            lts, msgs = tr.encode(block, log_ns, lk)
             if len(lts):
                 out.append((self._channel, lts, msgs))
         return out

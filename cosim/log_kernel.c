@@ -225,6 +225,44 @@ static uint8_t *put_sim_time(uint8_t *o, const uint8_t *text, uint64_t len) {
     return o + len;
 }
 
+/* Python's repr of a double, by the interpreter's own function (float_repr: PyOS_double_to_string(t,
+ * 'r', 0, Py_DTSF_ADD_DOT_0, NULL), the string freed by PyMem_Free), whose addresses the caller passes
+ * (cosim/native.py, from ctypes.pythonapi), called with the GIL held (ctypes.PYFUNCTYPE). */
+typedef char *(*double_to_string_fn)(double, char, int, int, int *);
+typedef void (*mem_free_fn)(void *);
+#define PY_DTSF_ADD_DOT_0 0x02
+
+/* the metadata field sim_time_s = repr(t); NULL when the interpreter's function fails (no memory) or
+ * the text is longer than 64 bytes */
+static uint8_t *put_sim_time_repr(uint8_t *o, double t, const void *to_string, const void *mem_free) {
+    char *text = ((double_to_string_fn)to_string)(t, 'r', 0, PY_DTSF_ADD_DOT_0, NULL);
+    if (!text)
+        return NULL;
+    size_t len = strlen(text);
+    if (len <= 64)
+        o = put_sim_time(o, (const uint8_t *)text, len);
+    ((mem_free_fn)mem_free)(text);
+    return len <= 64 ? o : NULL;
+}
+
+/* The metadata field sim_time_s = repr(t) of each of n doubles (tests/cosim/test_log_kernel.py: against
+ * foxglove_scene._metadata_field), written one after the other; off[i]: where field i starts, off[n] the
+ * end. Returns the bytes written, or UINT64_MAX (no memory, or more than cap). */
+EXPORT uint64_t lk_sim_time_fields(uint64_t n, const double *t, uint8_t *out, uint64_t cap, int64_t *off,
+                                   const void *to_string, const void *mem_free) {
+    uint8_t *o = out;
+    for (uint64_t i = 0; i < n; i++) {
+        if ((uint64_t)(o - out) + 80 > cap)
+            return UINT64_MAX;
+        off[i] = (int64_t)(o - out);
+        o = put_sim_time_repr(o, t[i], to_string, mem_free);
+        if (!o)
+            return UINT64_MAX;
+    }
+    off[n] = (int64_t)(o - out);
+    return (uint64_t)(o - out);
+}
+
 /* The next of the texts separated by single spaces: its start *at, its length; *at moves past it. */
 static uint64_t next_text(const uint8_t *text, uint64_t text_len, uint64_t *at) {
     uint64_t a = *at, e = a;
@@ -232,48 +270,6 @@ static uint64_t next_text(const uint8_t *text, uint64_t text_len, uint64_t *at) 
         e++;
     *at = e + 1;
     return e - a;
-}
-
-/* lk_compose with the heads made here: head i = the timestamp field (stamp_tag) of lt[i] and, with a
- * text (the sim_time_s texts of the messages separated by single spaces), the metadata field of text i
- * (a Foxglove SceneUpdate's entities; without text a FrameTransforms batch). Writes at most cap bytes:
- * returns the bytes written, or UINT64_MAX when they would not fit or the texts are too few. */
-EXPORT uint64_t lk_compose_stamped(uint64_t n, const int64_t *lt, uint64_t stamp_tag, const uint8_t *text,
-                                   uint64_t text_len, const double *vals, uint64_t nv, uint64_t n_items,
-                                   uint64_t tag, const uint8_t *tpl, const int64_t *tpl_off, const int64_t *dpos,
-                                   const int64_t *val_off, uint8_t *out, uint64_t cap, int64_t *out_off) {
-    uint8_t head[128];
-    uint64_t at = 0, tpl_size = (uint64_t)tpl_off[n_items];
-    uint8_t *o = out;
-    for (uint64_t i = 0; i < n; i++) {
-        uint8_t *h = put_stamp(head, (uint64_t)lt[i], (uint8_t)stamp_tag);
-        if (text) {
-            if (at > text_len)
-                return UINT64_MAX;
-            uint64_t start = at, len = next_text(text, text_len, &at);
-            if (len > 64)
-                return UINT64_MAX;
-            h = put_sim_time(h, text + start, len);
-        }
-        uint64_t lh = (uint64_t)(h - head);
-        if ((uint64_t)(o - out) + n_items * (11 + lh) + tpl_size > cap)
-            return UINT64_MAX;
-        out_off[i] = (int64_t)(o - out);
-        const double *v = vals + i * nv;
-        for (uint64_t e = 0; e < n_items; e++) {
-            int64_t t0 = tpl_off[e], t1 = tpl_off[e + 1];
-            *o++ = (uint8_t)tag;
-            o = put_varint(o, lh + (uint64_t)(t1 - t0));
-            memcpy(o, head, lh);
-            o += lh;
-            memcpy(o, tpl + t0, (size_t)(t1 - t0));
-            for (int64_t j = val_off[e]; j < val_off[e + 1]; j++)
-                memcpy(o + (dpos[j] - t0), v + j, 8);
-            o += t1 - t0;
-        }
-    }
-    out_off[n] = (int64_t)(o - out);
-    return (uint64_t)(o - out);
 }
 
 /* The value programs' operations (mcap_layout.ValueProgram): each writes the next doubles of a row */
@@ -302,48 +298,131 @@ static double arrow(double a, double b, double c, double *q) {
     return length;
 }
 
+/* One row through the program (prog[0 .. n_prog), operations above) into o .. end: the doubles
+ * written, or -1 for an unknown operation or more than end - o */
+static int64_t run_program(const double *row, const int64_t *prog, uint64_t n_prog, const double *consts,
+                           double *o, const double *end) {
+    double *o0 = o;
+    uint64_t p = 0;
+    while (p < n_prog) {
+        int64_t op = prog[p];
+        if (op == OP_COPY) {
+            if (o + 1 > end) return -1;
+            *o++ = row[prog[p + 1]];
+            p += 2;
+        } else if (op == OP_QUAT) {
+            double R[9];
+            if (o + 4 > end) return -1;
+            for (int j = 0; j < 9; j++)
+                R[j] = row[prog[p + 1 + j]];
+            quaternion(R, o);
+            o += 4;
+            p += 10;
+        } else if (op == OP_ARROW) {
+            if (o + 6 > end) return -1;
+            double L = arrow(row[prog[p + 1]], row[prog[p + 2]], row[prog[p + 3]], o) * consts[prog[p + 4]];
+            o[4] = 0.8 * L;
+            o[5] = 0.2 * L;
+            o += 6;
+            p += 5;
+        } else if (op == OP_CONST) {
+            if (o + 1 > end) return -1;
+            *o++ = consts[prog[p + 1]];
+            p += 2;
+        } else {
+            return -1;
+        }
+    }
+    return (int64_t)(o - o0);
+}
+
 /* Rows rows[i] (NULL: row i) of block (row r at block + r * row_stride doubles) through the program
- * (prog[0 .. n_prog), operations above) into out (m rows of nv doubles). Returns the doubles written
- * per row (the caller checks it is nv), or UINT64_MAX for an unknown operation or more than nv. */
+ * into out (m rows of nv doubles). Returns the doubles written per row (the caller checks it is nv),
+ * or UINT64_MAX for an unknown operation or more than nv. */
 EXPORT uint64_t lk_values(const double *block, uint64_t m, int64_t row_stride, const int64_t *rows,
                           const int64_t *prog, uint64_t n_prog, const double *consts, double *out, uint64_t nv) {
-    uint64_t per_row = 0;
+    int64_t per_row = 0;
     for (uint64_t i = 0; i < m; i++) {
         const double *row = block + (rows ? rows[i] : (int64_t)i) * row_stride;
-        double *o = out + i * nv, *end = o + nv;
-        uint64_t p = 0;
-        while (p < n_prog) {
-            int64_t op = prog[p];
-            if (op == OP_COPY) {
-                if (o + 1 > end) return UINT64_MAX;
-                *o++ = row[prog[p + 1]];
-                p += 2;
-            } else if (op == OP_QUAT) {
-                double R[9];
-                if (o + 4 > end) return UINT64_MAX;
-                for (int j = 0; j < 9; j++)
-                    R[j] = row[prog[p + 1 + j]];
-                quaternion(R, o);
-                o += 4;
-                p += 10;
-            } else if (op == OP_ARROW) {
-                if (o + 6 > end) return UINT64_MAX;
-                double L = arrow(row[prog[p + 1]], row[prog[p + 2]], row[prog[p + 3]], o) * consts[prog[p + 4]];
-                o[4] = 0.8 * L;
-                o[5] = 0.2 * L;
-                o += 6;
-                p += 5;
-            } else if (op == OP_CONST) {
-                if (o + 1 > end) return UINT64_MAX;
-                *o++ = consts[prog[p + 1]];
-                p += 2;
-            } else {
-                return UINT64_MAX;
-            }
-        }
-        per_row = (uint64_t)(o - (out + i * nv));
+        per_row = run_program(row, prog, n_prog, consts, out + i * nv, out + (i + 1) * nv);
+        if (per_row < 0)
+            return UINT64_MAX;
     }
-    return per_row;
+    return (uint64_t)per_row;
+}
+
+EXPORT uint64_t lk_compose_rows(uint64_t n, const int64_t *lt, uint64_t stamp_tag, const uint8_t *text,
+                                uint64_t text_len, const double *vals, uint64_t nv, int64_t row_stride,
+                                const int64_t *rows, const int64_t *prog, uint64_t n_prog, const double *consts,
+                                uint64_t n_items, uint64_t tag, const uint8_t *tpl, const int64_t *tpl_off,
+                                const int64_t *dpos, const int64_t *val_off, uint8_t *out, uint64_t cap,
+                                int64_t *out_off, double *scratch, const void *to_string, const void *mem_free);
+
+/* lk_compose with the heads made here: head i = the timestamp field (stamp_tag) of lt[i] and, with a
+ * text (the sim_time_s texts of the messages separated by single spaces), the metadata field of text i
+ * (a Foxglove SceneUpdate's entities; without text a FrameTransforms batch). Writes at most cap bytes:
+ * returns the bytes written, or UINT64_MAX when they would not fit or the texts are too few. */
+EXPORT uint64_t lk_compose_stamped(uint64_t n, const int64_t *lt, uint64_t stamp_tag, const uint8_t *text,
+                                   uint64_t text_len, const double *vals, uint64_t nv, uint64_t n_items,
+                                   uint64_t tag, const uint8_t *tpl, const int64_t *tpl_off, const int64_t *dpos,
+                                   const int64_t *val_off, uint8_t *out, uint64_t cap, int64_t *out_off) {
+    return lk_compose_rows(n, lt, stamp_tag, text, text_len, vals, nv, 0, NULL, NULL, 0, NULL, n_items, tag, tpl,
+                           tpl_off, dpos, val_off, out, cap, out_off, NULL, NULL, NULL);
+}
+
+/* lk_compose_stamped, and with prog not NULL: vals is a block of sample rows (row stride row_stride
+ * doubles) and message i's nv values are made by the value program (prog, n_prog, consts; see lk_values)
+ * from row rows[i] (NULL: i), in scratch (nv doubles); its log time is lt[that row]; without a text and
+ * with to_string (the interpreter's PyOS_double_to_string, see put_sim_time_repr; the GIL held), its
+ * sim_time_s is repr of the row's column 0 (the sample's time). */
+EXPORT uint64_t lk_compose_rows(uint64_t n, const int64_t *lt, uint64_t stamp_tag, const uint8_t *text,
+                                uint64_t text_len, const double *vals, uint64_t nv, int64_t row_stride,
+                                const int64_t *rows, const int64_t *prog, uint64_t n_prog, const double *consts,
+                                uint64_t n_items, uint64_t tag, const uint8_t *tpl, const int64_t *tpl_off,
+                                const int64_t *dpos, const int64_t *val_off, uint8_t *out, uint64_t cap,
+                                int64_t *out_off, double *scratch, const void *to_string, const void *mem_free) {
+    uint8_t head[128];
+    uint64_t at = 0, tpl_size = (uint64_t)tpl_off[n_items];
+    uint8_t *o = out;
+    for (uint64_t i = 0; i < n; i++) {
+        int64_t r = rows ? rows[i] : (int64_t)i;
+        const double *v = vals + i * nv;
+        if (prog) {
+            if (run_program(vals + r * row_stride, prog, n_prog, consts, scratch, scratch + nv) != (int64_t)nv)
+                return UINT64_MAX;
+            v = scratch;
+        }
+        uint8_t *h = put_stamp(head, (uint64_t)lt[prog ? r : (int64_t)i], (uint8_t)stamp_tag);
+        if (text) {
+            if (at > text_len)
+                return UINT64_MAX;
+            uint64_t start = at, len = next_text(text, text_len, &at);
+            if (len > 64)
+                return UINT64_MAX;
+            h = put_sim_time(h, text + start, len);
+        } else if (prog && to_string) {
+            h = put_sim_time_repr(h, vals[r * row_stride], to_string, mem_free);
+            if (!h)
+                return UINT64_MAX;
+        }
+        uint64_t lh = (uint64_t)(h - head);
+        if ((uint64_t)(o - out) + n_items * (11 + lh) + tpl_size > cap)
+            return UINT64_MAX;
+        out_off[i] = (int64_t)(o - out);
+        for (uint64_t e = 0; e < n_items; e++) {
+            int64_t t0 = tpl_off[e], t1 = tpl_off[e + 1];
+            *o++ = (uint8_t)tag;
+            o = put_varint(o, lh + (uint64_t)(t1 - t0));
+            memcpy(o, head, lh);
+            o += lh;
+            memcpy(o, tpl + t0, (size_t)(t1 - t0));
+            for (int64_t j = val_off[e]; j < val_off[e + 1]; j++)
+                memcpy(o + (dpos[j] - t0), v + j, 8);
+            o += t1 - t0;
+        }
+    }
+    out_off[n] = (int64_t)(o - out);
+    return (uint64_t)(o - out);
 }
 
 /* The trail's messages (foxglove_scene._TrailState.encode, below max_points): message j of the rows

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .native import log_kernel
 from .protoschema import varint
 
 FORMAT = "golfsim-mcap/1"
@@ -113,6 +114,7 @@ def timestamp_fields(lt, tag: bytes = b"\x0a") -> list[bytes]:
 
 
 _SIM_TIME_KEY = b"\x0a\x0asim_time_s\x12"
+REPR_TIMES = _REPR = object()    # Composer.compose_rows: sim_time_s = repr of each row's time
 _FAILED = (1 << 64) - 1          # a compiled helper's "does not fit"
 
 
@@ -130,23 +132,35 @@ def _rows_view(block: np.ndarray) -> tuple[np.ndarray, int]:
     return block, block.strides[0] // 8 if len(block) > 1 else block.shape[1]
 
 
+def _address(a: np.ndarray) -> int:
+    """The address of a numpy array's first element (a writable contiguous one by ctypes' buffer
+    view: 3x faster than ``a.ctypes.data``, which serves the others)."""
+    try:
+        return ctypes.addressof(ctypes.c_char.from_buffer(a))
+    except (TypeError, ValueError, BufferError):
+        return a.ctypes.data
+
+
 def select(t: np.ndarray, nxt: float, interval_s: float, eps: float = 0.0) -> tuple[np.ndarray, float]:
     """(rows of the times ``t``, in order, at or after the next instant, the instant after them): row i
     is selected where ``t[i] >= nxt - eps``, and then the next instant is ``t[i] + interval_s`` (the
     Foxglove scene's rate, eps = 0; ``/tf``'s, eps = 1e-9). Compiled (``lk_select``) or
     :func:`select_reference` (the same rows and instant)."""
-    from .native import log_kernel
-
     lk = log_kernel()
     if lk is None:
         return select_reference(t, nxt, interval_s, eps)
+    return _select_c(lk, t, nxt, interval_s, eps)
+
+
+def _select_c(lk, t: np.ndarray, nxt: float, interval_s: float, eps: float) -> tuple[np.ndarray, float]:
     if t.dtype != np.float64 or t.ndim != 1 or t.strides[0] % 8:
         t = np.ascontiguousarray(t, dtype=np.float64)
     n = len(t)
     out = np.empty(n, dtype=np.int64)
+    if n == 0:
+        return out, nxt
     nx = ctypes.c_double(nxt)
-    m = lk.select(t.ctypes.data, n, t.strides[0] // 8 if n > 1 else 1, ctypes.byref(nx), interval_s, eps,
-                  out.ctypes.data)
+    m = lk.select(t.ctypes.data, n, t.strides[0] // 8, ctypes.byref(nx), interval_s, eps, _address(out))
     return out[:m], nx.value
 
 
@@ -232,31 +246,34 @@ class ValueProgram:
         return self
 
     @functools.cached_property
-    def _arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        return np.array(self._ops, dtype=np.int64), np.array(self._consts + [0.0], dtype=np.float64)
+    def _arrays(self) -> tuple[np.ndarray, np.ndarray, int, int]:
+        """The operations and constants as arrays, and their addresses (fixed once run)."""
+        ops, consts = np.array(self._ops + [0], dtype=np.int64), np.array(self._consts + [0.0], dtype=np.float64)
+        return ops, consts, ops.ctypes.data, consts.ctypes.data
 
-    def run(self, block: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray | None:
+    def run(self, block: np.ndarray, rows: np.ndarray | None = None, lk=None) -> np.ndarray | None:
         """(len(rows) or len(block), nv) doubles of the rows ``rows`` of ``block`` (all without), or
-        None without the compiled helpers (the caller's reference then)."""
-        from .native import log_kernel
-
-        lk = log_kernel()
+        None without the compiled helpers (the caller's reference then). ``lk``: the loaded helpers
+        (looked up when not given)."""
         if lk is None:
-            return None
+            lk = log_kernel()
+            if lk is None:
+                return None
         block, stride = _rows_view(block)
+        m = len(block)
         if rows is not None:
             rows = np.ascontiguousarray(rows, dtype=np.int64)
-            if len(rows) and (int(rows.min()) < 0 or int(rows.max()) >= len(block)):
+            if len(rows) and (int(rows.min()) < 0 or int(rows.max()) >= m):
                 raise IndexError("rows outside the block")
-        m = len(block) if rows is None else len(rows)
-        if m and self._max_col >= block.shape[1]:
-            raise IndexError(f"column {self._max_col} outside the block's {block.shape[1]}")
+            m = len(rows)
         out = np.empty((m, self.nv))
         if m == 0:
             return out
-        ops, consts = self._arrays
-        got = lk.values(block.ctypes.data, m, stride, 0 if rows is None else rows.ctypes.data, ops.ctypes.data,
-                        len(ops), consts.ctypes.data, out.ctypes.data, self.nv)
+        if self._max_col >= block.shape[1]:
+            raise IndexError(f"column {self._max_col} outside the block's {block.shape[1]}")
+        ops, _, ops_addr, consts_addr = self._arrays
+        got = lk.values(_address(block), m, stride, 0 if rows is None else _address(rows), ops_addr,
+                        len(self._ops), consts_addr, _address(out), self.nv)
         if got != self.nv:
             raise AssertionError(f"value program wrote {got} doubles a row, not {self.nv}")
         return out
@@ -304,8 +321,6 @@ class Composer:
     def compose(self, heads: list[bytes], vals: np.ndarray):
         """``Packed`` messages (cosim.mcap_file), one per head, in order."""
         from .mcap_file import Packed
-        from .native import log_kernel
-
         n = len(heads)
         vals = np.ascontiguousarray(vals, dtype="<f8").reshape(n, self.nv)
         lk = log_kernel()
@@ -329,9 +344,6 @@ class Composer:
         metadata ``sim_time_s`` = ``texts[i]`` (:func:`sim_time_field`; texts without spaces). By the
         compiled helper (``lk_compose_stamped``: the heads written in C) or by :meth:`compose` of the
         heads made in Python (the same bytes, tests/cosim/test_log_kernel.py)."""
-        from .mcap_file import Packed
-        from .native import log_kernel
-
         n = len(lt)
         lk = log_kernel()
         if lk is None or n == 0:
@@ -339,24 +351,62 @@ class Composer:
             if texts is not None:
                 heads = [h + sim_time_field(x) for h, x in zip(heads, texts)]
             return self.compose(heads, vals)
-        lt = np.ascontiguousarray(lt, dtype=np.int64)
+        if texts is not None and len(texts) != n:
+            raise ValueError(f"{len(texts)} texts for {n} messages")
         vals = np.ascontiguousarray(vals, dtype="<f8").reshape(n, self.nv)
-        if texts is None:
-            text, text_len, text_addr = b"", 0, 0
-        else:
-            if len(texts) != n:
-                raise ValueError(f"{len(texts)} texts for {n} messages")
-            text = " ".join(texts).encode()
-            text_len, text_addr = len(text), ctypes.cast(text, ctypes.c_void_p).value
+        return self._compose_c(lk, n, np.ascontiguousarray(lt, dtype=np.int64), vals, 0, None, None,
+                               None if texts is None else " ".join(texts).encode())
+
+    def compose_rows(self, lk, program: ValueProgram, block: np.ndarray, log_ns: np.ndarray,
+                     rows: np.ndarray | None, text=None):
+        """:meth:`compose_stamped` of the rows ``rows`` of ``block`` (all: None), their values made by
+        ``program`` in the same call (compiled only: ``lk``, the loaded helpers): the log times
+        ``log_ns[rows]``, the metadata texts ``text`` (bytes: one per row, separated by single spaces;
+        :data:`REPR_TIMES`: ``sim_time_s`` = repr of each row's column 0, the sample time, written by
+        the interpreter's own float repr called from C; None: no metadata)."""
+        if text is _REPR and not lk.repr_fns[0]:           # (no interpreter functions: made here)
+            t = block[:, 0] if rows is None else block[rows, 0]
+            text = " ".join(map(repr, t.tolist())).encode()
+        if program.nv != self.nv:
+            raise ValueError(f"the program makes {program.nv} doubles, the templates take {self.nv}")
+        block, stride = _rows_view(block)
+        log_ns = np.ascontiguousarray(log_ns, dtype=np.int64)
+        if len(log_ns) != len(block):
+            raise ValueError("one log time per row")
+        n = len(block) if rows is None else len(rows)
+        if n and program._max_col >= block.shape[1]:
+            raise IndexError(f"column {program._max_col} outside the block's {block.shape[1]}")
+        if rows is not None:
+            rows = np.ascontiguousarray(rows, dtype=np.int64)
+            if n and (int(rows.min()) < 0 or int(rows.max()) >= len(block)):
+                raise IndexError("rows outside the block")
+        return self._compose_c(lk, n, log_ns, block, stride, rows, program, text)
+
+    def _compose_c(self, lk, n: int, lt: np.ndarray, vals: np.ndarray, stride: int, rows, program, text):
+        from .mcap_file import Packed
+
+        if n == 0:
+            return Packed(np.zeros(0, dtype=np.uint8), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
         k = len(self.sizes)
         cap = n * (k * (11 + 16 + 17 + 64) + int(self.tpl_off[-1]))
         out = np.empty(cap, dtype=np.uint8)
         off = np.empty(n + 1, dtype=np.int64)
-        total = lk.compose_stamped(n, lt.ctypes.data, 0x0a, text_addr, text_len, vals.ctypes.data, self.nv, k,
-                                   self.tag, self._addr[0], self._addr[1], self._addr[2], self._addr[3],
-                                   out.ctypes.data, cap, off.ctypes.data)
+        tpl, tpl_off, dpos, val_off = self._addr
+        scratch = np.empty(max(self.nv, 1))          # a row's values (with a program)
+        if program is None:
+            prog_addr = n_prog = consts_addr = 0
+        else:
+            _, _, prog_addr, consts_addr = program._arrays
+            n_prog = len(program._ops)
+        to_string, mem_free = lk.repr_fns if text is _REPR else (0, 0)
+        if text is _REPR:
+            text = None
+        total = lk.compose_rows(n, _address(lt), 0x0a, text, 0 if text is None else len(text), _address(vals), self.nv,
+                                stride, 0 if rows is None else _address(rows), prog_addr, n_prog, consts_addr, k,
+                                self.tag, tpl, tpl_off, dpos, val_off, _address(out), cap, _address(off),
+                                _address(scratch), to_string, mem_free)
         if total == _FAILED:
-            raise ValueError("compose_stamped: a text longer than 64 bytes, or too few texts")
+            raise ValueError("compose: a text longer than 64 bytes, or too few texts")
         return Packed(out[:total], off[:-1], np.diff(off))
 
     @functools.cached_property
@@ -456,8 +506,6 @@ def rotation_to_quaternion(R: np.ndarray) -> np.ndarray:
     Shepperd's method: each row uses the best-conditioned of the four formulas. Computed by the
     logger's compiled helper (cosim/log_kernel.c, ``lk_quaternions``: the same doubles as
     :func:`rotation_to_quaternion_reference`, tests/cosim/test_log_kernel.py), else by the reference."""
-    from .native import log_kernel
-
     lk = log_kernel()
     if lk is None:
         return rotation_to_quaternion_reference(R)

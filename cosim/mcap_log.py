@@ -89,12 +89,13 @@ from .mcap_layout import (
     _frame_transforms_schema,
     _FrameCodec,
     _len_field,
+    _select_c,
     _timestamp_field,
     foxglove_schema,
     log_time_ns,
     parameters_topic,
     rotation_to_quaternion,
-    select,
+    select_reference,
     signals_topic,
     small_varint,
     timestamp_fields,
@@ -116,6 +117,7 @@ from .mcap_read import (
     read_signal_tables,
     read_signals,
 )
+from .native import log_kernel
 from .observer import Event, Observer, RunError, RunInfo
 from .protoschema import (
     TYPE_DOUBLE,
@@ -820,7 +822,9 @@ class McapLogger(Observer):
         """Rows of the buffered samples that get /tf entries: the first at or after the component's
         next /tf instant, then one per tf_interval_s (:func:`~golfsim.cosim.mcap_layout.select`;
         eps = 1e-9 s, the log time's resolution: 0.0009 + 0.001 is not after 0.0019)."""
-        sel, c.next_tf_t = select(times, c.next_tf_t, self.tf_interval_s, 1e-9)
+        lk = log_kernel()
+        sel, c.next_tf_t = (select_reference(times, c.next_tf_t, self.tf_interval_s, 1e-9) if lk is None
+                            else _select_c(lk, times, c.next_tf_t, self.tf_interval_s, 1e-9))
         return sel
 
     def _tf_values(self, c: _ComponentLog, vals: np.ndarray) -> np.ndarray:
@@ -839,8 +843,8 @@ class McapLogger(Observer):
                     prog.const((0.0, 0.0, 0.0, 1.0))
                 else:
                     prog.quaternion(rot)
-        out = prog.run(vals)
-        return self._tf_values_reference(c, vals) if out is None else out
+        lk = log_kernel()
+        return self._tf_values_reference(c, vals) if lk is None else prog.run(vals, lk=lk)
 
     def _tf_values_reference(self, c: _ComponentLog, vals: np.ndarray) -> np.ndarray:
         """:meth:`_tf_values` in numpy: every frame's quaternion in one call."""
@@ -888,6 +892,42 @@ class McapLogger(Observer):
             comp = self._tf_composer(tuple(x[1] for x in tf))
             vals = np.hstack([x[2] for x in tf]) if len(tf) > 1 else tf[0][2]
             return self._tf_channel, lts0.astype(np.int64), comp.compose_stamped(lts0, vals)
+        if log_kernel() is not None and len(tf) <= 52 and all(
+                len(x[0]) < 2 or bool(np.all(np.diff(x[0]) > 0)) for x in tf):
+            return self._tf_stream_grouped(tf)
+        return self._tf_stream_reference(tf)
+
+    def _tf_stream_grouped(self, tf: list) -> tuple[int, np.ndarray, Packed]:
+        """:meth:`_tf_stream` where the components' instants differ (each one's increasing): the
+        instants grouped by which entries of ``tf`` have them, each group composed at once (its
+        entries' frames in ``tf``'s order, then the static frames: the composer of those components),
+        the messages in time order (``Packed``'s starts follow the instants, not the buffer)."""
+        all_lt = np.concatenate([x[0] for x in tf]).astype(np.int64)
+        times, inv = np.unique(all_lt, return_inverse=True)
+        bits = np.concatenate([np.full(len(x[0]), float(1 << e)) for e, x in enumerate(tf)])
+        # which entries have each instant (each at most once: their instants increase): a bit mask,
+        # exact as a sum of distinct powers of two below 2**53
+        mask = np.bincount(inv.reshape(-1), weights=bits, minlength=len(times)).astype(np.int64)
+        pats, pinv = np.unique(mask, return_inverse=True)
+        pinv = pinv.reshape(-1)
+        starts = np.empty(len(times), dtype=np.int64)
+        lengths = np.empty(len(times), dtype=np.int64)
+        parts, pos = [], 0
+        for g, pat in enumerate(pats.tolist()):
+            inst = np.flatnonzero(pinv == g)
+            lt_g = times[inst]
+            ents = [e for e in range(len(tf)) if pat >> e & 1]
+            vals = [tf[e][2][np.searchsorted(tf[e][0], lt_g)] for e in ents]
+            comp = self._tf_composer(tuple(tf[e][1] for e in ents))
+            p = comp.compose_stamped(lt_g, np.hstack(vals) if len(vals) > 1 else vals[0])
+            starts[inst] = p.starts + pos
+            lengths[inst] = p.lengths
+            parts.append(np.asarray(p.data, dtype=np.uint8))
+            pos += len(parts[-1])
+        return self._tf_channel, times, Packed(np.concatenate(parts), starts, lengths)
+
+    def _tf_stream_reference(self, tf: list) -> tuple[int, np.ndarray, list[bytes]]:
+        """:meth:`_tf_stream` by instant, each message joined from its frames' tails (any instants)."""
         by_time: dict[int, list[bytes]] = {}
         for lts, k, v in tf:
             frames = self._comps[k].frames
