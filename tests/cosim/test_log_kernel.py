@@ -158,7 +158,7 @@ def test_trail_messages_packed_are_its_messages(max_points):
     got = []
     for a, b in ((0, 7), (7, 12)):               # two blocks: the points so far carry over
         lts, packed = st.encode(block[a:b], lt[a:b])
-        assert lts == lt[a:b].tolist()
+        assert list(lts) == lt[a:b].tolist()
         got += _messages(packed)
     w = st.point_dtype.itemsize
     recs = st.records(block[:, 1:])
@@ -185,3 +185,206 @@ def test_another_library_in_the_helpers_place_is_not_called(tmp_path, monkeypatc
     with pytest.raises(native.KernelError, match="GOLFSIM_STEP_KERNEL=c: the logger's compiled helpers"):
         native.log_kernel()
     monkeypatch.delitem(native._loaded, "log", raising=False)
+
+
+# ---- the Foxglove scene's and /tf's compiled paths (helper scene6) against their references ----
+
+def _times_cases(rng):
+    """Sample-time columns: a drive's grid, with repeats (an event), unsorted, NaN and inf."""
+    grid = np.cumsum(np.full(400, 2e-4))
+    rep = np.sort(np.concatenate([grid[:200], grid[50:60]]))
+    shuffled = rng.permutation(grid[:100])
+    odd = grid[:50].copy()
+    odd[[3, 17]] = np.nan
+    odd[30] = np.inf
+    odd[31] = -np.inf
+    return [grid, rep, shuffled, odd, grid[:1], grid[:0], rng.uniform(0, 1, 300)]
+
+
+@needs_kernel
+def test_select_is_the_references_rows_and_instant():
+    """lk_select (the scene's and /tf's rate: the first sample at or after the next instant) gives the
+    reference loop's rows and next instant, bit for bit, on grids, repeats, unsorted and NaN times,
+    for eps 0 (the scene) and 1e-9 (/tf), from -inf and from a later instant, and on a strided column."""
+    from golfsim.cosim.mcap_layout import _select_c, select_reference
+    rng = np.random.default_rng(5)
+    for t in _times_cases(rng):
+        for nxt in (-np.inf, 0.0123, np.nan):
+            for iv in (0.0, 1e-3, 0.05):
+                for eps in (0.0, 1e-9):
+                    rows, n_c = _select_c(lk, t, nxt, iv, eps)
+                    ref, n_r = select_reference(t, nxt, iv, eps)
+                    assert rows.tolist() == ref.tolist()
+                    assert np.float64(n_c).tobytes() == np.float64(n_r).tobytes()
+        block = np.column_stack([t, rng.normal(size=(len(t), 5))])      # column 0 of a block: strided
+        assert _select_c(lk, block[:, 0], -np.inf, 1e-3, 1e-9)[0].tolist() == \
+            select_reference(block[:, 0], -np.inf, 1e-3, 1e-9)[0].tolist()
+
+
+def _scene_codec(rng_cols=False):
+    """The golf scene's entity kinds in one component codec over a block of 1 + 35 columns."""
+    from golfsim.cosim.foxglove_scene import FoxgloveSceneWriter, _ComponentCodec
+    from golfsim.cosim.scene_items import Arrow, Body, LineStrip, Points, mat, vec
+    names = [*vec("a"), *vec("b"), *mat("R"), *vec("o"), *vec("n"), *vec("p"), *vec("q"), *vec("s"), *vec("u")]
+    cols = {n: j + 1 for j, n in enumerate(names)}
+    w = FoxgloveSceneWriter.__new__(FoxgloveSceneWriter)
+    w.frame_id = "world"
+    items = [LineStrip("l", "c", (vec("a"), vec("b"))), Points("pts", "c", (vec("p"), vec("q"), vec("s")), radius=0.02),
+             Body("body", "c", vec("u"), mat("R"), half_size=(0.1, 0.2, 0.3)),
+             Arrow("arrow", "c", vec("o"), vec("n"), scale=0.15)]
+    return _ComponentCodec([w._codec(it, cols) for it in items]), len(names) + 1
+
+
+def _special_rows(rng, n, width):
+    from scipy.spatial.transform import Rotation
+    b = rng.normal(size=(n, width)) * 10.0 ** rng.integers(-3, 3, (n, width))
+    b[:, 0] = np.cumsum(np.full(n, 2e-4))
+    b[:, 7:16] = Rotation.random(n, random_state=1).as_matrix().reshape(n, 9)
+    # the arrow's vector (columns 19-21): zero, along -x, near -x, tiny, NaN, inf
+    b[0, 19:22] = 0.0
+    b[1, 19:22] = (-1.0, 0.0, 0.0)
+    b[2, 19:22] = (-1.0, 1e-12, 0.0)
+    b[3, 19:22] = (1e-300, 0.0, 0.0)
+    b[4, 19:22] = (np.nan, 1.0, 0.0)
+    b[5, 19:22] = (np.inf, 0.0, 0.0)
+    b[6, 7:16] = np.nan
+    b[7, 7:16] = np.diag([1.0, -1, -1]).reshape(9)
+    return b
+
+
+@needs_kernel
+def test_value_programs_are_the_numpy_references_doubles():
+    """The entities' values by their compiled programs (lk_values) are the numpy lambdas' doubles bit
+    for bit (line strips, spheres, a box's quaternion, an arrow's quaternion and lengths, with zero,
+    -x, near -x, NaN and inf vectors and a NaN rotation), all rows and selected rows."""
+    cc, width = _scene_codec()
+    rng = np.random.default_rng(8)
+    block = _special_rows(rng, 300, width)
+    ref = cc.values(block)
+    got = cc.program.run(block, lk=lk)
+    assert got.view(np.uint64).tobytes() == ref.view(np.uint64).tobytes()
+    rows = np.array([0, 1, 2, 3, 4, 5, 6, 7, 150, 299])
+    assert cc.program.run(block, rows, lk=lk).view(np.uint64).tobytes() == \
+        cc.values(block[rows]).view(np.uint64).tobytes()
+    with pytest.raises(IndexError):
+        cc.program.run(block[:, :10], lk=lk)
+
+
+@needs_kernel
+def test_compose_rows_is_the_references_scene_updates():
+    """A component's SceneUpdates in one compiled call (values, timestamp and sim_time_s = repr of the
+    time by the interpreter's float repr) are the Python path's messages (_scene_updates), for log
+    times at 0, second boundaries, 2**42 ns and beyond, and for times whose repr is short, long,
+    exponent-form or negative zero; with the texts made in Python too."""
+    from golfsim.cosim.foxglove_scene import _scene_updates
+    from golfsim.cosim.mcap_layout import REPR_TIMES
+    cc, width = _scene_codec()
+    rng = np.random.default_rng(9)
+    block = _special_rows(rng, 40, width)
+    block[:12, 0] = [0.0, -0.0, 1e-5, 1e16, 1.5e-7, 0.1, 123.0, 2e-4 * 3, np.nan, np.inf, 5e-324, 1e300]
+    lt = np.array([0, 1, 999_999_999, 1_000_000_000, 1_000_000_001, 2**42 - 1, 2**42, 2**42 + 1,
+                   1_700_000_000_123_456_789, 2**63 - 1] + list(range(5, 35)), dtype=np.int64)
+    ref = _messages(_scene_updates(cc, block, lt))
+    assert _messages(cc.composer.compose_rows(lk, cc.program, block, lt, None, REPR_TIMES)) == ref
+    text = " ".join(map(repr, block[:, 0].tolist())).encode()
+    assert _messages(cc.composer.compose_rows(lk, cc.program, block, lt, None, text)) == ref
+    rows = np.array([1, 3, 8, 39])
+    assert _messages(cc.composer.compose_rows(lk, cc.program, block, lt, rows, REPR_TIMES)) == \
+        _messages(_scene_updates(cc, block[rows], lt[rows]))
+    # without a program: the values given, heads from the log times (/tf's batches)
+    vals = cc.values(block)
+    assert _messages(cc.composer.compose_stamped(lt, vals)) == \
+        _messages(cc.composer.compose(__import__("golfsim.cosim.mcap_layout", fromlist=["x"]).timestamp_fields(lt), vals))
+
+
+@needs_kernel
+def test_sim_time_repr_from_c_is_pythons_repr():
+    """sim_time_s written by C through the interpreter's PyOS_double_to_string is Python's repr(t) on
+    200 000 doubles of random bits and the special ones (the field's bytes, _metadata_field)."""
+    from golfsim.cosim.foxglove_scene import _metadata_field
+    rng = np.random.default_rng(4)
+    t = rng.integers(0, 2**63, 200_000, dtype=np.uint64).view(np.float64)
+    t = np.concatenate([t, -t[:1000], [0.0, -0.0, np.nan, np.inf, -np.inf, 1e16, 1e15, 1e-4, 1e-5, 5e-324,
+                                        np.finfo(float).max, 0.1 + 0.2, 2e-4 * 7]])
+    t = t[np.isfinite(t) | np.isnan(t) | np.isinf(t)]
+    out = np.empty(len(t) * 80, dtype=np.uint8)
+    off = np.empty(len(t) + 1, dtype=np.int64)
+    to_string, mem_free = lk.repr_fns
+    assert to_string and mem_free
+    n = lk.sim_time_fields(len(t), t.ctypes.data, out.ctypes.data, len(out), off.ctypes.data, to_string, mem_free)
+    data = out[:n].tobytes()
+    got = [data[a:b] for a, b in zip(off[:-1].tolist(), off[1:].tolist())]
+    assert got == [_metadata_field(x) for x in t.tolist()]
+
+
+@needs_kernel
+@pytest.mark.parametrize("max_points", [5, 500])
+@pytest.mark.parametrize("interval_s", [0.0, 0.05])
+def test_trail_compiled_is_its_reference(max_points, interval_s):
+    """The trail's compiled messages (lk_select_sorted, lk_trail) are encode_reference's, block by
+    block (the points so far carried over), below and across max_points (the subsampled ones by
+    message()), with a repeated time and, in one block, unsorted times (numpy's bisection followed)."""
+    from golfsim.cosim.foxglove_scene import _TrailState
+    from golfsim.cosim.scene_items import Trail
+    item = Trail("ball/trajectory", "ball_flight", ("r[1]", "r[2]", "r[3]"), radius=-2.0, max_points=max_points)
+    a, b = _TrailState(item, [1, 2, 3], "world", interval_s), _TrailState(item, [1, 2, 3], "world", interval_s)
+    rng = np.random.default_rng(12)
+    t = np.cumsum(rng.uniform(0.0, 0.04, 40))
+    t[10] = t[9]
+    block = np.column_stack([t, rng.normal(size=(40, 3))])
+    lt = 10**18 + np.rint(t * 1e9).astype(np.int64)
+    cuts = [(0, 3), (3, 4), (4, 20), (20, 40)]
+    for lo, hi in cuts:
+        la, pa = a.encode(block[lo:hi], lt[lo:hi], lk)
+        lb, pb = b.encode_reference(block[lo:hi], lt[lo:hi])
+        assert la.tolist() == lb.tolist()
+        assert _messages(pa) == _messages(pb)
+        assert (a.next_t, a.last, a.sent_last) == (b.next_t, b.last, b.sent_last)
+    assert a.finish() == b.finish()
+    shuffled = block[rng.permutation(40)]
+    la, pa = a.encode(shuffled, lt, lk)
+    lb, pb = b.encode_reference(shuffled, lt)
+    assert la.tolist() == lb.tolist() and _messages(pa) == _messages(pb)
+
+
+def _tf_logger():
+    """A McapLogger's /tf state without a run: three components' frames (one without rotation, one of
+    two frames) and a static frame."""
+    from types import SimpleNamespace
+
+    from golfsim.cosim.mcap_layout import StaticFrame, _FrameCodec
+    from golfsim.cosim.mcap_log import McapLogger
+    lg = McapLogger.__new__(McapLogger)
+    lg._tf_composers, lg._tf_channel, lg.tf_interval_s = {}, 7, 1e-3
+    st = StaticFrame("map", "world", (0.0, 0.0, 0.0), (0.7071067811865476, 0.0, 0.0, 0.7071067811865476))
+    lg._static_tf = [_FrameCodec(st.parent, st.child).encode(np.array([st.translation]), np.array([st.quaternion]))]
+    lg._comps = [SimpleNamespace(frames=[(_FrameCodec("world", "a"), [1, 2, 3], list(range(4, 13)))]),
+                 SimpleNamespace(frames=[(_FrameCodec("world", "b"), [3, 2, 1], None),
+                                         (_FrameCodec("b", "c"), [13, 14, 15], list(range(16, 25)))]),
+                 SimpleNamespace(frames=[(_FrameCodec("world", "ball"), [1, 2, 3], None)])]
+    return lg
+
+
+@needs_kernel
+def test_tf_values_and_uneven_instants_are_the_references():
+    """/tf: the frames' values by their compiled program are _tf_values_reference's bit for bit; a
+    batch whose components have different instants (the flight's ball beside the swing's last
+    frames, the tails at the close, one component twice) composed by instant groups is the
+    per-instant reference, message for message, in time order."""
+    lg = _tf_logger()
+    rng = np.random.default_rng(6)
+    vals = _special_rows(rng, 60, 25)
+    for c in lg._comps:
+        got, ref = lg._tf_values(c, vals), lg._tf_values_reference(c, vals)
+        assert got.view(np.uint64).tobytes() == ref.view(np.uint64).tobytes()
+    base = 1_700_000_000 * 10**9
+    lt_a = base + np.arange(0, 20) * 1_000_000
+    lt_ball = base + np.concatenate([[0, 1_009_091], np.arange(2, 40) * 50_000_000])
+    tf = [(lt_a, 0, lg._tf_values(lg._comps[0], vals[:20])), (lt_a[::2], 1, lg._tf_values(lg._comps[1], vals[:10])),
+          (lt_ball, 2, lg._tf_values(lg._comps[2], vals[:40])),
+          (lt_a[-1:] + 7, 0, lg._tf_values(lg._comps[0], vals[59:60])),
+          (lt_a[3:4], 0, lg._tf_values(lg._comps[0], vals[50:51]))]       # component 0 twice at one instant
+    chan, times, packed = lg._tf_stream(tf)
+    chan_r, times_r, ref = lg._tf_stream_reference(tf)
+    assert chan == chan_r and times.tolist() == times_r.tolist()
+    assert _messages(packed) == ref
