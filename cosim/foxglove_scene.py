@@ -239,19 +239,19 @@ class _TrailState:
             return lts, Packed(b"", np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
         # below max_points: in C; beyond (subsampled, each its own points): by message()
         m_c = int(np.searchsorted(sel, self.item.max_points - n_before, side="left"))   # n_pts <= max_points
-        times = block[sel, 0].tolist()
         w = self.point_dtype.itemsize
         parts_c = None
         if m_c:
-            text = " ".join(map(repr, times[:m_c])).encode()
+            to_string, mem_free = lk.repr_fns     # sim_time_s: repr by the interpreter's function, from C
+            text = None if to_string else " ".join(map(repr, block[sel[:m_c], 0].tolist())).encode()
             n_last = n_before + int(sel[m_c - 1]) + 1
             cap = m_c * (len(self.head) + len(self.line_head) + 128 + n_last * w)
             out = np.empty(cap, dtype=np.uint8)
             off = np.empty(m_c + 1, dtype=np.int64)
             recs = np.frombuffer(self.point_records, dtype=np.uint8)
-            total = lk.trail(m_c, sel.ctypes.data, log_ns.ctypes.data, text, len(text), n_before, self.head,
-                             len(self.head), self.line_head, len(self.line_head), recs.ctypes.data, w,
-                             out.ctypes.data, cap, off.ctypes.data)
+            total = lk.trail(m_c, sel.ctypes.data, log_ns.ctypes.data, text, 0 if text is None else len(text), n_before,
+                             self.head, len(self.head), self.line_head, len(self.line_head), recs.ctypes.data, w,
+                             out.ctypes.data, cap, off.ctypes.data, block.ctypes.data, stride, to_string, mem_free)
             del recs                                 # no view of the records left (they grow next time)
             if total == _FAILED:
                 raise AssertionError("the trail's messages did not fit their buffer")
@@ -261,7 +261,7 @@ class _TrailState:
             return lts, Packed(data, off[:-1], np.diff(off))
         allp = np.concatenate(self.points)
         msgs = [self.message(allp[:n_before + int(i) + 1], int(log_ns[i]), ti)
-                for i, ti in zip(sel[m_c:].tolist(), times[m_c:])]
+                for i, ti in zip(sel[m_c:].tolist(), block[sel[m_c:], 0].tolist())]
         ln = np.array(([] if parts_c is None else np.diff(parts_c[1]).tolist()) + list(map(len, msgs)), dtype=np.int64)
         data = b"".join(([] if parts_c is None else [parts_c[0].tobytes()]) + msgs)
         return lts, Packed(data, np.cumsum(ln) - ln, ln)

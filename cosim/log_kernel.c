@@ -232,15 +232,36 @@ typedef char *(*double_to_string_fn)(double, char, int, int, int *);
 typedef void (*mem_free_fn)(void *);
 #define PY_DTSF_ADD_DOT_0 0x02
 
+/* The texts made so far, by the double's bits (direct-mapped, 4096 slots: a session's drives share
+ * their sample times): a hit is the interpreter's text for exactly these bits, so the same bytes. Read
+ * and written with the GIL held (the helpers that use it are called through ctypes.PYFUNCTYPE). */
+#define REPR_SLOTS 4096
+static struct {
+    uint64_t bits;
+    uint8_t len;                      /* 0: empty */
+    char text[31];
+} repr_cache[REPR_SLOTS];
+
 /* the metadata field sim_time_s = repr(t); NULL when the interpreter's function fails (no memory) or
  * the text is longer than 64 bytes */
 static uint8_t *put_sim_time_repr(uint8_t *o, double t, const void *to_string, const void *mem_free) {
+    uint64_t bits;
+    memcpy(&bits, &t, 8);
+    uint64_t h = bits * 0x9E3779B97F4A7C15u;
+    unsigned slot = (unsigned)(h >> 52) & (REPR_SLOTS - 1);
+    if (repr_cache[slot].len && repr_cache[slot].bits == bits)
+        return put_sim_time(o, (const uint8_t *)repr_cache[slot].text, repr_cache[slot].len);
     char *text = ((double_to_string_fn)to_string)(t, 'r', 0, PY_DTSF_ADD_DOT_0, NULL);
     if (!text)
         return NULL;
     size_t len = strlen(text);
     if (len <= 64)
         o = put_sim_time(o, (const uint8_t *)text, len);
+    if (len > 0 && len <= sizeof repr_cache[slot].text) {
+        repr_cache[slot].bits = bits;
+        repr_cache[slot].len = (uint8_t)len;
+        memcpy(repr_cache[slot].text, text, len);
+    }
     ((mem_free_fn)mem_free)(text);
     return len <= 64 ? o : NULL;
 }
@@ -427,24 +448,32 @@ EXPORT uint64_t lk_compose_rows(uint64_t n, const int64_t *lt, uint64_t stamp_ta
 
 /* The trail's messages (foxglove_scene._TrailState.encode, below max_points): message j of the rows
  * sel[j] of a block whose first row is point n_before, its log time lt[sel[j]], its sim_time_s text the
- * j-th of text (separated by single spaces), the n_before + sel[j] + 1 points' records so far:
+ * j-th of text (separated by single spaces) or, text NULL, repr of times[sel[j] * t_stride] (to_string:
+ * see put_sim_time_repr, the GIL held), the n_before + sel[j] + 1 points' records so far:
  * SceneUpdate field 2 = the entity's head, timestamp, metadata, field 11 (the line) = its head and the
  * records. At most cap bytes: returns the bytes written, or UINT64_MAX. */
 EXPORT uint64_t lk_trail(uint64_t m, const int64_t *sel, const int64_t *lt, const uint8_t *text, uint64_t text_len,
                          uint64_t n_before, const uint8_t *head, uint64_t head_len, const uint8_t *line_head,
                          uint64_t line_head_len, const uint8_t *records, uint64_t rec_w, uint8_t *out, uint64_t cap,
-                         int64_t *out_off) {
+                         int64_t *out_off, const double *times, int64_t t_stride, const void *to_string,
+                         const void *mem_free) {
     uint8_t meta[160];
     uint64_t at = 0;
     uint8_t *o = out;
     for (uint64_t j = 0; j < m; j++) {
-        if (at > text_len)
-            return UINT64_MAX;
-        uint64_t start = at, len = next_text(text, text_len, &at);
-        if (len > 64)
-            return UINT64_MAX;
         uint8_t *h = put_stamp(meta, (uint64_t)lt[sel[j]], 0x0a);
-        h = put_sim_time(h, text + start, len);
+        if (text) {
+            if (at > text_len)
+                return UINT64_MAX;
+            uint64_t start = at, len = next_text(text, text_len, &at);
+            if (len > 64)
+                return UINT64_MAX;
+            h = put_sim_time(h, text + start, len);
+        } else {
+            h = to_string ? put_sim_time_repr(h, times[sel[j] * t_stride], to_string, mem_free) : NULL;
+            if (!h)
+                return UINT64_MAX;
+        }
         uint64_t lm = (uint64_t)(h - meta);
         uint64_t n_rec = (n_before + (uint64_t)sel[j] + 1) * rec_w;
         uint64_t n_line = line_head_len + n_rec;
@@ -470,4 +499,86 @@ EXPORT uint64_t lk_trail(uint64_t m, const int64_t *sel, const int64_t *lt, cons
     }
     out_off[m] = (int64_t)(o - out);
     return (uint64_t)(o - out);
+}
+
+/* /tf's FrameTransforms batches (McapLogger._tf_stream): n_ent entries, entry e with m[e] instants
+ * lts[e][0 .. m[e]) (log ns, strictly increasing) and their rows of values vals[e] (m[e] rows of its
+ * items' doubles); its items (frames) are items item0[e] .. item0[e] + n_items[e] of the templates (tpl,
+ * tpl_off, dpos, val_off as lk_compose: val_off counts over all items, entry e's row starting at
+ * val_off[item0[e]]), the static frames items static0 .. static0 + n_static (no doubles). One message
+ * per distinct instant, in time order: for every entry having that instant, in entry order, its items,
+ * then the static items, each the field `tag` holding the instant's timestamp (field 1) and the item.
+ * Message j's log time goes to out_lt[j], its start to out_off[j] (out_off[count]: the end). Returns the
+ * message count, UINT64_MAX when more than cap bytes or max_out messages, UINT64_MAX - 1 when an
+ * entry's instants do not increase (the caller's reference then). */
+EXPORT uint64_t lk_tf_merge(uint64_t n_ent, const uint64_t *lts_addr, const uint64_t *m, const uint64_t *vals_addr,
+                            const int64_t *item0, const int64_t *n_items, uint64_t static0, uint64_t n_static,
+                            uint64_t tag, const uint8_t *tpl, const int64_t *tpl_off, const int64_t *dpos,
+                            const int64_t *val_off, uint8_t *out, uint64_t cap, int64_t *out_off, int64_t *out_lt,
+                            uint64_t max_out) {
+    uint64_t pos[64];
+    if (n_ent > 64)
+        return UINT64_MAX;
+    for (uint64_t e = 0; e < n_ent; e++) {
+        const int64_t *lt = (const int64_t *)(uintptr_t)lts_addr[e];
+        for (uint64_t i = 1; i < m[e]; i++)
+            if (!(lt[i] > lt[i - 1]))
+                return UINT64_MAX - 1;
+        pos[e] = 0;
+    }
+    uint8_t head[32];
+    uint8_t *o = out;
+    uint64_t count = 0;
+    for (;;) {
+        int found = 0;
+        int64_t t = 0;
+        for (uint64_t e = 0; e < n_ent; e++) {
+            if (pos[e] < m[e]) {
+                int64_t te = ((const int64_t *)(uintptr_t)lts_addr[e])[pos[e]];
+                if (!found || te < t) {
+                    t = te;
+                    found = 1;
+                }
+            }
+        }
+        if (!found)
+            break;
+        if (count >= max_out)
+            return UINT64_MAX;
+        uint64_t lh = (uint64_t)(put_stamp(head, (uint64_t)t, 0x0a) - head);
+        out_off[count] = (int64_t)(o - out);
+        out_lt[count] = t;
+        for (uint64_t e = 0; e <= n_ent; e++) {          /* e == n_ent: the static items */
+            int64_t it0, it1;
+            const double *row = NULL;
+            if (e < n_ent) {
+                if (pos[e] >= m[e] || ((const int64_t *)(uintptr_t)lts_addr[e])[pos[e]] != t)
+                    continue;
+                it0 = item0[e];
+                it1 = item0[e] + n_items[e];
+                uint64_t nv = (uint64_t)(val_off[it1] - val_off[it0]);
+                row = (const double *)(uintptr_t)vals_addr[e] + pos[e] * nv;
+                pos[e]++;
+            } else {
+                it0 = (int64_t)static0;
+                it1 = (int64_t)(static0 + n_static);
+            }
+            for (int64_t it = it0; it < it1; it++) {
+                int64_t t0 = tpl_off[it], t1 = tpl_off[it + 1];
+                if ((uint64_t)(o - out) + 11 + lh + (uint64_t)(t1 - t0) > cap)
+                    return UINT64_MAX;
+                *o++ = (uint8_t)tag;
+                o = put_varint(o, lh + (uint64_t)(t1 - t0));
+                memcpy(o, head, lh);
+                o += lh;
+                memcpy(o, tpl + t0, (size_t)(t1 - t0));
+                for (int64_t j = val_off[it]; j < val_off[it + 1]; j++)
+                    memcpy(o + (dpos[j] - t0), row + (j - val_off[it0]), 8);
+                o += t1 - t0;
+            }
+        }
+        count++;
+    }
+    out_off[count] = (int64_t)(o - out);
+    return count;
 }

@@ -74,6 +74,7 @@ from .interrupts import deferred
 from .mcap_file import COMPRESSIONS, BulkWriter, Packed, record_dtype
 from .mcap_io import LogFile, LogWriteError, salvage
 from .mcap_layout import (
+    _FAILED,
     ERRORS_TOPIC,
     EVENTS_TOPIC,
     FORMAT,
@@ -86,6 +87,7 @@ from .mcap_layout import (
     Composer,
     StaticFrame,
     ValueProgram,
+    _address,
     _frame_transforms_schema,
     _FrameCodec,
     _len_field,
@@ -883,48 +885,55 @@ class McapLogger(Observer):
 
     def _tf_stream(self, tf: list) -> tuple[int, np.ndarray, list[bytes] | Packed]:
         """One FrameTransforms per instant: the frames of every component at that log time, then the
-        static frames, each a FrameTransform (field 1) with the instant's timestamp. When every
-        component has the same instants (the usual case), the messages are composed at once
-        (:class:`Composer`); otherwise by instant from each frame's tail."""
+        static frames, each a FrameTransform (field 1) with the instant's timestamp. Compiled
+        (``lk_tf_merge``: the entries' instants merged, any instants); without the helpers, when every
+        component has the same instants (the usual case), composed at once (:class:`Composer`),
+        otherwise :meth:`_tf_stream_reference` (by instant from each frame's tail)."""
+        lk = log_kernel()
+        if lk is not None and len(tf) <= 64:
+            got = self._tf_stream_c(lk, tf)
+            if got is not None:
+                return got
         lts0 = tf[0][0]
         if all(len(x[0]) == len(lts0) and np.array_equal(x[0], lts0) for x in tf[1:]) and (
                 len(lts0) < 2 or bool(np.all(np.diff(lts0) > 0))):
             comp = self._tf_composer(tuple(x[1] for x in tf))
             vals = np.hstack([x[2] for x in tf]) if len(tf) > 1 else tf[0][2]
             return self._tf_channel, lts0.astype(np.int64), comp.compose_stamped(lts0, vals)
-        if log_kernel() is not None and len(tf) <= 52 and all(
-                len(x[0]) < 2 or bool(np.all(np.diff(x[0]) > 0)) for x in tf):
-            return self._tf_stream_grouped(tf)
         return self._tf_stream_reference(tf)
 
-    def _tf_stream_grouped(self, tf: list) -> tuple[int, np.ndarray, Packed]:
-        """:meth:`_tf_stream` where the components' instants differ (each one's increasing): the
-        instants grouped by which entries of ``tf`` have them, each group composed at once (its
-        entries' frames in ``tf``'s order, then the static frames: the composer of those components),
-        the messages in time order (``Packed``'s starts follow the instants, not the buffer)."""
-        all_lt = np.concatenate([x[0] for x in tf]).astype(np.int64)
-        times, inv = np.unique(all_lt, return_inverse=True)
-        bits = np.concatenate([np.full(len(x[0]), float(1 << e)) for e, x in enumerate(tf)])
-        # which entries have each instant (each at most once: their instants increase): a bit mask,
-        # exact as a sum of distinct powers of two below 2**53
-        mask = np.bincount(inv.reshape(-1), weights=bits, minlength=len(times)).astype(np.int64)
-        pats, pinv = np.unique(mask, return_inverse=True)
-        pinv = pinv.reshape(-1)
-        starts = np.empty(len(times), dtype=np.int64)
-        lengths = np.empty(len(times), dtype=np.int64)
-        parts, pos = [], 0
-        for g, pat in enumerate(pats.tolist()):
-            inst = np.flatnonzero(pinv == g)
-            lt_g = times[inst]
-            ents = [e for e in range(len(tf)) if pat >> e & 1]
-            vals = [tf[e][2][np.searchsorted(tf[e][0], lt_g)] for e in ents]
-            comp = self._tf_composer(tuple(tf[e][1] for e in ents))
-            p = comp.compose_stamped(lt_g, np.hstack(vals) if len(vals) > 1 else vals[0])
-            starts[inst] = p.starts + pos
-            lengths[inst] = p.lengths
-            parts.append(np.asarray(p.data, dtype=np.uint8))
-            pos += len(parts[-1])
-        return self._tf_channel, times, Packed(np.concatenate(parts), starts, lengths)
+    def _tf_stream_c(self, lk, tf: list) -> tuple[int, np.ndarray, Packed] | None:
+        """:meth:`_tf_stream` by ``lk_tf_merge`` (None where an entry's instants do not increase: the
+        caller's reference then)."""
+        ks = tuple(x[1] for x in tf)
+        comp = self._tf_composer(ks)
+        n_frames = [len(self._comps[k].frames) for k in ks]
+        lts = [np.ascontiguousarray(x[0], dtype=np.int64) for x in tf]
+        vals = [np.ascontiguousarray(x[2], dtype=np.float64) for x in tf]
+        for lt, v, nf in zip(lts, vals, n_frames):
+            if v.shape != (len(lt), 7 * nf):
+                raise ValueError(f"/tf: {v.shape} values for {len(lt)} instants of {nf} frames")
+        m = np.array([len(lt) for lt in lts], dtype=np.uint64)
+        item0 = np.cumsum([0] + n_frames[:-1]).astype(np.int64)
+        total_m = int(m.sum())
+        n_items = len(comp.sizes)
+        cap = total_m * (n_items * 25 + int(comp.tpl_off[-1]))
+        out = np.empty(max(cap, 1), dtype=np.uint8)
+        off = np.empty(total_m + 1, dtype=np.int64)
+        out_lt = np.empty(max(total_m, 1), dtype=np.int64)
+        lts_addr = np.array([_address(x) for x in lts], dtype=np.uint64)
+        vals_addr = np.array([_address(x) for x in vals], dtype=np.uint64)
+        tpl, tpl_off, dpos, val_off = comp._addr
+        count = lk.tf_merge(len(tf), _address(lts_addr), _address(m), _address(vals_addr), _address(item0),
+                            _address(np.array(n_frames, dtype=np.int64)), sum(n_frames), len(self._static_tf),
+                            0x0a, tpl, tpl_off, dpos, val_off, _address(out), cap, _address(off), _address(out_lt),
+                            total_m)
+        if count == _FAILED - 1:
+            return None
+        if count == _FAILED:
+            raise AssertionError("/tf: the batch did not fit its buffer")
+        off = off[:count + 1]
+        return self._tf_channel, out_lt[:count], Packed(out[:int(off[-1])], off[:-1], np.diff(off))
 
     def _tf_stream_reference(self, tf: list) -> tuple[int, np.ndarray, list[bytes]]:
         """:meth:`_tf_stream` by instant, each message joined from its frames' tails (any instants)."""

@@ -300,7 +300,8 @@ def test_compose_rows_is_the_references_scene_updates():
 @needs_kernel
 def test_sim_time_repr_from_c_is_pythons_repr():
     """sim_time_s written by C through the interpreter's PyOS_double_to_string is Python's repr(t) on
-    200 000 doubles of random bits and the special ones (the field's bytes, _metadata_field)."""
+    200 000 doubles of random bits and the special ones (the field's bytes, _metadata_field), and so
+    are the texts it keeps by the doubles' bits (a second pass; a drive's grid and its neighbours)."""
     from golfsim.cosim.foxglove_scene import _metadata_field
     rng = np.random.default_rng(4)
     t = rng.integers(0, 2**63, 200_000, dtype=np.uint64).view(np.float64)
@@ -311,10 +312,19 @@ def test_sim_time_repr_from_c_is_pythons_repr():
     off = np.empty(len(t) + 1, dtype=np.int64)
     to_string, mem_free = lk.repr_fns
     assert to_string and mem_free
-    n = lk.sim_time_fields(len(t), t.ctypes.data, out.ctypes.data, len(out), off.ctypes.data, to_string, mem_free)
+    expect = [_metadata_field(x) for x in t.tolist()]
+    for _ in range(2):          # the second time mostly from the texts kept by the doubles' bits (and collisions)
+        n = lk.sim_time_fields(len(t), t.ctypes.data, out.ctypes.data, len(out), off.ctypes.data, to_string, mem_free)
+        data = out[:n].tobytes()
+        got = [data[a:b] for a, b in zip(off[:-1].tolist(), off[1:].tolist())]
+        assert got == expect
+    # a sample time and its neighbours one ulp away (distinct bits, mostly distinct texts), twice
+    g = np.cumsum(np.full(5000, 2e-4))
+    near = np.concatenate([g, np.nextafter(g, 1.0), np.nextafter(g, 0.0), g])
+    n = lk.sim_time_fields(len(near), near.ctypes.data, out.ctypes.data, len(out), off.ctypes.data, to_string, mem_free)
     data = out[:n].tobytes()
-    got = [data[a:b] for a, b in zip(off[:-1].tolist(), off[1:].tolist())]
-    assert got == [_metadata_field(x) for x in t.tolist()]
+    o = off[:len(near) + 1].tolist()
+    assert [data[a:b] for a, b in zip(o[:-1], o[1:])] == [_metadata_field(x) for x in near.tolist()]
 
 
 @needs_kernel
@@ -388,3 +398,12 @@ def test_tf_values_and_uneven_instants_are_the_references():
     chan_r, times_r, ref = lg._tf_stream_reference(tf)
     assert chan == chan_r and times.tolist() == times_r.tolist()
     assert _messages(packed) == ref
+    # the same instants for all (the usual batch): the same as the composer's path and the reference
+    even = [(lt_a, 0, tf[0][2]), (lt_a, 1, lg._tf_values(lg._comps[1], vals[:20]))]
+    _, t_c, p_c = lg._tf_stream(even)
+    assert t_c.tolist() == lt_a.tolist() and _messages(p_c) == lg._tf_stream_reference(even)[2]
+    # an entry whose instants repeat (not increasing): the reference's messages
+    rep = [(np.repeat(lt_a[:5], 2), 0, lg._tf_values(lg._comps[0], vals[:10])), (lt_a[:3], 2, tf[2][2][:3])]
+    _, t_r, p_r = lg._tf_stream(rep)
+    assert list(t_r) == lg._tf_stream_reference(rep)[1].tolist()
+    assert (p_r if isinstance(p_r, list) else _messages(p_r)) == lg._tf_stream_reference(rep)[2]
