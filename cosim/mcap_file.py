@@ -14,7 +14,7 @@ public record classes (``mcap.records``), as its ``Writer`` writes them: schemas
 the chunk where they are registered (so a file read front to back meets them before their
 messages) and repeated in the summary, every index and the statistics, the summary CRC. Chunks
 are uncompressed by default (``compression=""``, the spec's "none"), with the chunk record's CRC32
-of its records (1.7 ms for a drive's 5.4 MB); ``compression="lz4"`` compresses them (1.7:1 on a
+of its records (zlib-ng's SIMD CRC32 when installed: 0.4 ms for a drive's 6 MB, zlib's 1.6 ms); ``compression="lz4"`` compresses them (1.7:1 on a
 drive's doubles, for 8-11 ms of CPU a drive: docs/performance.md) and keeps the integrity in the
 LZ4 frame's content checksum (xxHash32, which every LZ4 frame decoder checks), the CRC32 left 0
 ("not computed"). Either way a damaged chunk is refused on reading
@@ -32,7 +32,6 @@ after it (``LogFile`` then knows the end of the last complete chunk).
 from __future__ import annotations
 
 import struct
-import zlib
 from dataclasses import dataclass
 
 import lz4.frame
@@ -54,6 +53,11 @@ from mcap.records import (
 )
 
 from .native import log_kernel
+
+try:            # CRC32 (the polynomial of zlib's and MCAP's) by zlib-ng's SIMD code: ~4x zlib's speed
+    from zlib_ng.zlib_ng import crc32
+except ImportError:          # pragma: no cover - zlib-ng is a dependency; the same checksum, slower
+    from zlib import crc32
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 #: a chunk's compression: "" (none, the default) or "lz4"
@@ -144,10 +148,26 @@ def _gather_reference(dst: np.ndarray, sources: list, src: np.ndarray, off: np.n
     return len(data)
 
 
+_METADATA: dict[tuple, bytes] = {}
+
+
 def metadata_record(name: str, data: dict[str, str]) -> bytes:
     """A Metadata record (MCAP spec; the bytes ``mcap.records.Metadata`` writes, tested): opcode,
     length, ``name`` (u32-prefixed string), ``metadata`` (a u32 byte length, then each key and value
-    u32-prefixed, in the dict's order)."""
+    u32-prefixed, in the dict's order). A large one (a run's parameters, ~300 entries) is built once
+    per content (a session's drives write the same)."""
+    if len(data) < 32:
+        return _metadata_record(name, data)
+    key = (name, *data.items())
+    rec = _METADATA.get(key)
+    if rec is None:
+        if len(_METADATA) > 64:
+            _METADATA.clear()
+        rec = _METADATA[key] = _metadata_record(name, data)
+    return rec
+
+
+def _metadata_record(name: str, data: dict[str, str]) -> bytes:
     pk = struct.Struct("<I").pack
     parts = []
     for k, v in data.items():
@@ -157,6 +177,41 @@ def metadata_record(name: str, data: dict[str, str]) -> bytes:
     nb = name.encode()
     return b"".join((struct.pack("<BQI", Opcode.METADATA, 4 + len(nb) + 4 + len(body), len(nb)), nb,
                      pk(len(body)), body))
+
+
+def _str(value: str) -> bytes:
+    b = value.encode()
+    return struct.pack("<I", len(b)) + b
+
+
+def _str_map(data: dict[str, str]) -> bytes:
+    """A map<string, string>: its u32 byte length, then each key and value u32-prefixed."""
+    body = b"".join(_str(k) + _str(v) for k, v in data.items())
+    return struct.pack("<I", len(body)) + body
+
+
+def schema_record(sid: int, name: str, encoding: str, data: bytes) -> bytes:
+    """A Schema record (MCAP spec; the bytes ``mcap.records.Schema`` writes, tested): opcode,
+    length, ``id`` u16, ``name`` and ``encoding`` (u32-prefixed strings), ``data`` (u32-prefixed)."""
+    body = b"".join((struct.pack("<H", sid), _str(name), _str(encoding), struct.pack("<I", len(data)), data))
+    return struct.pack("<BQ", Opcode.SCHEMA, len(body)) + body
+
+
+def channel_record(cid: int, schema_id: int, topic: str, message_encoding: str, metadata: dict[str, str]) -> bytes:
+    """A Channel record (MCAP spec; the bytes ``mcap.records.Channel`` writes, tested): opcode,
+    length, ``id`` and ``schema_id`` u16, ``topic`` and ``message_encoding`` (u32-prefixed),
+    ``metadata`` (a map)."""
+    body = b"".join((struct.pack("<HH", cid, schema_id), _str(topic), _str(message_encoding), _str_map(metadata)))
+    return struct.pack("<BQ", Opcode.CHANNEL, len(body)) + body
+
+
+def chunk_index_record(c: ChunkIndex) -> bytes:
+    """A Chunk Index record (MCAP spec; the bytes ``mcap.records.ChunkIndex`` writes, tested)."""
+    offsets = b"".join(struct.pack("<HQ", k, v) for k, v in c.message_index_offsets.items())
+    body = b"".join((struct.pack("<QQQQI", c.message_start_time, c.message_end_time, c.chunk_start_offset,
+                                 c.chunk_length, len(offsets)), offsets, struct.pack("<Q", c.message_index_length),
+                     _str(c.compression), struct.pack("<QQ", c.compressed_size, c.uncompressed_size)))
+    return struct.pack("<BQ", Opcode.CHUNK_INDEX, len(body)) + body
 
 
 class BulkWriter:
@@ -172,6 +227,7 @@ class BulkWriter:
         self.compression = compression
         self.schemas: dict[int, Schema] = {}
         self.channels: dict[int, Channel] = {}
+        self._records: dict[tuple[int, int], bytes] = {}    # (opcode, id) -> a schema's or channel's record
         self.chunk_indexes: list[ChunkIndex] = []
         self.attachment_indexes: list[AttachmentIndex] = []
         self.metadata_indexes: list[MetadataIndex] = []
@@ -193,24 +249,22 @@ class BulkWriter:
 
     def register_schema(self, name: str, encoding: str, data: bytes) -> int:
         sid = len(self.schemas) + 1
-        s = self.schemas[sid] = Schema(id=sid, name=name, encoding=encoding, data=data)
+        self.schemas[sid] = Schema(id=sid, name=name, encoding=encoding, data=data)
         self.stats.schema_count += 1
-        self._add_record(s)
+        rec = self._records[(Opcode.SCHEMA, sid)] = schema_record(sid, name, encoding, data)
+        self._put(rec)
         return sid
 
     def register_channel(self, topic: str, message_encoding: str, schema_id: int,
                          metadata: dict[str, str] | None = None) -> int:
         cid = len(self.channels) + 1
-        c = self.channels[cid] = Channel(id=cid, topic=topic, message_encoding=message_encoding,
-                                         schema_id=schema_id, metadata=dict(metadata or {}))
+        md = dict(metadata or {})
+        self.channels[cid] = Channel(id=cid, topic=topic, message_encoding=message_encoding, schema_id=schema_id,
+                                     metadata=md)
         self.stats.channel_count += 1
-        self._add_record(c)
+        rec = self._records[(Opcode.CHANNEL, cid)] = channel_record(cid, schema_id, topic, message_encoding, md)
+        self._put(rec)
         return cid
-
-    def _add_record(self, record) -> None:
-        b = RecordBuilder()
-        record.write(b)
-        self._put(b.end())
 
     def _reserve(self, n: int) -> None:
         """Room for n more bytes in the open chunk's buffer."""
@@ -251,40 +305,43 @@ class BulkWriter:
         merged order by one gather (cosim/log_kernel.c ``lk_gather``; its Python reference without
         it), no Python object per message. Returns the number of messages added."""
         seg = _Segments([])
-        lts, chans, which = [], [], []
-        for i, (chan, lt, payload) in enumerate(streams):
+        lts, chans, counts = [], [], []
+        for chan, lt, payload in streams:
             n = len(lt)
             if n == 0:
                 continue
             lt = np.asarray(lt, dtype=np.int64)
-            ch = np.full(n, chan, dtype=np.int64)
             if isinstance(payload, np.ndarray):      # records (record_dtype): only their heads to fill
                 w = payload.dtype.itemsize
-                payload["head"][:n] = _heads(ch, lt, np.full(n, w - _HEAD_SIZE, dtype=np.int64))
+                head = payload["head"][:n]
+                head["op"], head["len"], head["channel"], head["seq"] = Opcode.MESSAGE, w - 9, chan, 0
+                head["log_time"], head["publish_time"] = lt, lt
                 src = seg.source(payload[:n].view(np.uint8))
-                seg.add(src, np.arange(n, dtype=np.int64) * w, w, src, 0, 0)
+                seg.add(src, np.arange(0, n * w, w, dtype=np.int64), w, src, 0, 0)
             else:
                 if isinstance(payload, tuple):       # (data, size): n messages of size bytes
                     data, size = payload
                     lengths = np.full(n, size, dtype=np.int64)
-                    starts = np.arange(n, dtype=np.int64) * size
+                    starts = np.arange(0, n * size, size, dtype=np.int64)
                 elif isinstance(payload, Packed):
                     data, starts, lengths = payload.data, payload.starts, payload.lengths
                 else:                                # a list of bytes
                     lengths = np.fromiter(map(len, payload), dtype=np.int64, count=n)
                     starts = np.cumsum(lengths) - lengths
                     data = b"".join(payload)
-                heads = seg.source(_heads(ch, lt, lengths).view(np.uint8))
+                heads = seg.source(_heads(chan, lt, lengths).view(np.uint8))
                 src = seg.source(np.frombuffer(data, dtype=np.uint8) if not isinstance(data, np.ndarray) else data)
-                seg.add(heads, np.arange(n, dtype=np.int64) * _HEAD_SIZE, _HEAD_SIZE, src, starts, lengths)
+                seg.add(heads, np.arange(0, n * _HEAD_SIZE, _HEAD_SIZE, dtype=np.int64), _HEAD_SIZE, src, starts,
+                        lengths)
             lts.append(lt)
-            chans.append(ch)
-            which.append(np.full(n, i, dtype=np.int64))
+            chans.append(chan)
+            counts.append(n)
         if not lts:
             return 0
-        all_lt = np.concatenate(lts)
-        order = np.lexsort((np.concatenate(which), all_lt))     # by log time, ties in stream order
-        self._append(np.concatenate(chans)[order], all_lt[order], *seg.arrays(order))
+        all_lt = np.concatenate(lts) if len(lts) > 1 else lts[0]
+        # by log time, ties in stream order (a stable sort of the streams one after the other)
+        order = np.argsort(all_lt, kind="stable")
+        self._append(np.repeat(np.array(chans, dtype=np.int64), counts)[order], all_lt[order], *seg.arrays(order))
         return len(order)
 
     def _append(self, channels: np.ndarray, log_times: np.ndarray, seg: tuple, lengths: np.ndarray) -> None:
@@ -357,7 +414,7 @@ class BulkWriter:
             body = lz4.frame.compress(records, content_checksum=True)
             crc = 0
         else:
-            body, crc = records, zlib.crc32(records)     # the records as they are, one CRC32 call
+            body, crc = records, crc32(records)     # the records as they are, one CRC32 call
         n_body = len(body)
         t0, t1 = int(lts.min()), int(lts.max())
         comp = self.compression.encode()
@@ -435,22 +492,25 @@ class BulkWriter:
         def group(opcode, records) -> None:
             g0 = sb.count
             for r in records:
-                r.write(sb)
+                if isinstance(r, bytes):         # a record written by hand (the same bytes)
+                    sb.write(r)
+                else:
+                    r.write(sb)
             offsets.append(SummaryOffset(group_opcode=opcode, group_start=summary_start + g0,
                                          group_length=sb.count - g0))
 
-        group(Opcode.SCHEMA, self.schemas.values())
-        group(Opcode.CHANNEL, self.channels.values())
+        group(Opcode.SCHEMA, [self._records[(Opcode.SCHEMA, i)] for i in self.schemas])
+        group(Opcode.CHANNEL, [self._records[(Opcode.CHANNEL, i)] for i in self.channels])
         group(Opcode.STATISTICS, [self.stats])
-        group(Opcode.CHUNK_INDEX, self.chunk_indexes)
+        group(Opcode.CHUNK_INDEX, [chunk_index_record(c) for c in self.chunk_indexes])
         group(Opcode.ATTACHMENT_INDEX, self.attachment_indexes)
         group(Opcode.METADATA_INDEX, self.metadata_indexes)
         summary_offset_start = summary_start + sb.count
         for o in offsets:
             o.write(sb)
         summary = sb.end()
-        crc = zlib.crc32(summary)
-        crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 8 + 8 + 4, summary_start, summary_offset_start), crc)
+        crc = crc32(summary)
+        crc = crc32(struct.pack("<BQQQ", Opcode.FOOTER, 8 + 8 + 4, summary_start, summary_offset_start), crc)
         fb = RecordBuilder()
         Footer(summary_start=summary_start, summary_offset_start=summary_offset_start, summary_crc=crc).write(fb)
         self._write(summary + fb.end() + MCAP_MAGIC)
@@ -460,4 +520,5 @@ class BulkWriter:
         self.stream.write(data)
 
 
-__all__ = ["BulkWriter", "MESSAGE_HEAD", "MCAP_MAGIC", "COMPRESSIONS", "Packed", "metadata_record", "record_dtype"]
+__all__ = ["BulkWriter", "MESSAGE_HEAD", "MCAP_MAGIC", "COMPRESSIONS", "Packed", "metadata_record", "schema_record",
+           "channel_record", "chunk_index_record", "record_dtype"]
