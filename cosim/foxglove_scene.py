@@ -37,6 +37,7 @@ from .mcap_layout import (
     REPR_TIMES,
     Composer,
     ValueProgram,
+    _address,
     _rows_view,
     _select_c,
     _timestamp_field,
@@ -134,6 +135,46 @@ class _ComponentCodec:
             sb, sl = (block, log_ns) if rows is None else (block[rows], log_ns[rows])
             return _scene_updates(self, sb, sl)
         return self.composer.compose_rows(lk, self.program, block, log_ns, rows, REPR_TIMES)
+
+
+    def batch(self, lk, block: np.ndarray, log_ns: np.ndarray, nxt: float, interval_s: float
+              ) -> tuple[np.ndarray, float, Packed]:
+        """(the rows drawn, the next instant, their SceneUpdates) of a block in one compiled call
+        (``lk_scene_batch``: at most one per ``interval_s`` > 0 from ``nxt`` on, as
+        :func:`~golfsim.cosim.mcap_layout.select`; every row with 0); needs the interpreter's repr
+        functions (``lk.repr_fns``)."""
+        block, stride = _rows_view(block)
+        log_ns = np.ascontiguousarray(log_ns, dtype=np.int64)
+        n = len(block)
+        if len(log_ns) != n:
+            raise ValueError(f"{len(log_ns)} log times for {n} rows")
+        cfg, cfg_addr, per_msg, scratch_addr = self._compiled(lk)
+        res = np.empty(2 * n + 1, dtype=np.int64)
+        cap = n * per_msg
+        out = np.empty(max(cap, 1), dtype=np.uint8)
+        nx = ctypes.c_double(nxt)
+        m = lk.scene_batch(cfg_addr, _address(block), n, stride, block.shape[1], _address(log_ns), interval_s > 0,
+                           ctypes.byref(nx), interval_s, _address(res), _address(out), cap, scratch_addr)
+        if m == _FAILED:
+            raise AssertionError("scene batch: a column outside the block, or the messages did not fit")
+        off = res[n:n + m + 1]
+        return res[:m], nx.value, Packed(out[:int(off[-1])], off[:-1], np.diff(off))
+
+    def _compiled(self, lk) -> tuple[np.ndarray, int, int, int]:
+        """lk_scene_batch's configuration (its addresses: the composer's and the program's arrays, the
+        repr functions), its address, a message's largest size, a row's scratch values' address."""
+        got = self.__dict__.get("_cfg")
+        if got is None or got[4] is not lk:
+            comp, prog = self.composer, self.program
+            tpl, tpl_off, dpos, val_off = comp._addr
+            _, _, prog_addr, consts_addr = prog._arrays
+            cfg = np.array([0x0a, comp.nv, len(comp.sizes), comp.tag, tpl, tpl_off, dpos, val_off, prog_addr,
+                            len(prog._ops), consts_addr, *lk.repr_fns, prog._max_col], dtype=np.int64)
+            scratch = np.empty(max(comp.nv, 1))
+            self._scratch = scratch
+            per_msg = len(comp.sizes) * (11 + 16 + 17 + 64) + int(comp.tpl_off[-1])
+            got = self._cfg = (cfg, cfg.ctypes.data, per_msg, scratch.ctypes.data, lk)
+        return got[:4]
 
 
 _CC: dict[tuple[int, ...], _ComponentCodec] = {}
@@ -432,6 +473,13 @@ class FoxgloveSceneWriter(ChannelWriter):
         lk = log_kernel()
         out = []
         codecs = self._codecs.get(k)
+        if codecs and lk is not None and lk.repr_fns[0]:    # one compiled call
+            rows, nxt, msgs = codecs.batch(lk, block, log_ns, self._next_t.get(k, -np.inf), self.min_interval_s)
+            if self.min_interval_s > 0:
+                self._next_t[k] = nxt
+            if len(msgs.lengths):
+                out.append((self._channel, log_ns[rows], msgs))
+            codecs = None
         if codecs:
             rows = None                     # the samples drawn (None: all)
             if self.min_interval_s > 0:       # at most one update per min_interval_s of simulated time

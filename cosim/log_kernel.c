@@ -582,3 +582,36 @@ EXPORT uint64_t lk_tf_merge(uint64_t n_ent, const uint64_t *lts_addr, const uint
     out_off[count] = (int64_t)(o - out);
     return count;
 }
+
+/* A component's SceneUpdates of one block in one call (FoxgloveSceneWriter.encode): with select, the
+ * rows at or after the next instant (lk_select, eps 0: *next moves; without, every row), then for each
+ * the message of lk_compose_rows (values by the program, the row's log time lt[row], sim_time_s = repr
+ * of its time through to_string). cfg (built once per component, foxglove_scene._ComponentCodec):
+ * stamp tag, nv, n_items, tag, tpl, tpl_off, dpos, val_off, prog, n_prog, consts, to_string, mem_free,
+ * the largest column the program reads. res (2 n_block + 1): the selected rows at res[0 .. m), the
+ * messages' starts at res[n_block .. n_block + m], the last one the end. Returns m, or UINT64_MAX (a
+ * column outside the block's width, the messages longer than cap, no repr function). */
+EXPORT uint64_t lk_scene_batch(const int64_t *cfg, const double *block, uint64_t n_block, int64_t row_stride,
+                               uint64_t width, const int64_t *lt, int64_t select, double *next, double iv,
+                               int64_t *res, uint8_t *out, uint64_t cap, double *scratch) {
+    if (cfg[13] >= (int64_t)width || !cfg[11] || !cfg[12])
+        return UINT64_MAX;
+    uint64_t m = n_block;
+    if (select)
+        m = lk_select(block, n_block, row_stride, next, iv, 0.0, res);
+    else
+        for (uint64_t i = 0; i < n_block; i++)
+            res[i] = (int64_t)i;
+    if (m == 0) {
+        res[n_block] = 0;
+        return 0;
+    }
+    uint64_t total = lk_compose_rows(m, lt, (uint64_t)cfg[0], NULL, 0, block, (uint64_t)cfg[1], row_stride, res,
+                                     (const int64_t *)(uintptr_t)cfg[8], (uint64_t)cfg[9],
+                                     (const double *)(uintptr_t)cfg[10], (uint64_t)cfg[2], (uint64_t)cfg[3],
+                                     (const uint8_t *)(uintptr_t)cfg[4], (const int64_t *)(uintptr_t)cfg[5],
+                                     (const int64_t *)(uintptr_t)cfg[6], (const int64_t *)(uintptr_t)cfg[7], out, cap,
+                                     res + n_block, scratch, (const void *)(uintptr_t)cfg[11],
+                                     (const void *)(uintptr_t)cfg[12]);
+    return total == UINT64_MAX ? UINT64_MAX : m;
+}

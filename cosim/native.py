@@ -190,7 +190,7 @@ LOG_SOURCE = HERE / "log_kernel.c"
 
 class LogKernel:
     """The loaded ``log_kernel.c``: ``gather(dst, n, addr, len)``, ``quaternions(R, n, stride, q)``,
-    ``compose(...)``, ``compose_stamped(...)``, ``compose_rows(...)``, ``tf_merge(...)``, ``select(...)``, ``select_sorted(...)``, ``values(...)``
+    ``compose(...)``, ``compose_stamped(...)``, ``compose_rows(...)``, ``scene_batch(...)``, ``tf_merge(...)``, ``select(...)``, ``select_sorted(...)``, ``values(...)``
     and ``trail(...)`` (ctypes functions taking addresses; cosim/mcap_file.py, cosim/mcap_layout.py and
     cosim/foxglove_scene.py call them)."""
 
@@ -214,6 +214,8 @@ class LogKernel:
         # with the GIL held (PYFUNCTYPE): it may call the interpreter's repr of a double (below)
         self.compose_rows = ctypes.PYFUNCTYPE(u64, u64, p, u64, s, u64, p, u64, i64, p, p, u64, p, u64, u64, p, p, p,
                                               p, p, u64, p, p, p, p)(("lk_compose_rows", dll))
+        self.scene_batch = ctypes.PYFUNCTYPE(u64, p, p, u64, i64, u64, p, i64, p, f8, p, p, u64, p)(
+            ("lk_scene_batch", dll))
         self.tf_merge = ctypes.CFUNCTYPE(u64, u64, p, p, p, p, p, u64, u64, u64, p, p, p, p, p, u64, p, p, u64)(
             ("lk_tf_merge", dll))
         self.sim_time_fields = ctypes.PYFUNCTYPE(u64, u64, p, p, u64, p, p, p)(("lk_sim_time_fields", dll))

@@ -444,3 +444,32 @@ def test_tf_values_and_uneven_instants_are_the_references():
     _, t_r, p_r = lg._tf_stream(rep)
     assert list(t_r) == lg._tf_stream_reference(rep)[1].tolist()
     assert (p_r if isinstance(p_r, list) else _messages(p_r)) == lg._tf_stream_reference(rep)[2]
+
+
+@needs_kernel
+@pytest.mark.parametrize("interval_s", [0.0, 1e-3])
+def test_scene_batch_is_the_references_selection_and_updates(interval_s):
+    """lk_scene_batch (the rows at the scene's rate and their SceneUpdates in one call) gives the
+    reference loop's rows and next instant and _scene_updates' messages of those rows, block by block
+    (the instant carried over), with a repeated and a decreasing time."""
+    from golfsim.cosim.foxglove_scene import _scene_updates
+    from golfsim.cosim.mcap_layout import select_reference
+    cc, width = _scene_codec()
+    rng = np.random.default_rng(10)
+    block = _special_rows(rng, 120, width)
+    block[:, 0] = np.cumsum(rng.uniform(0, 6e-4, 120))
+    block[40, 0] = block[39, 0]
+    block[80, 0] = block[79, 0] - 1e-3
+    lt = 1_700_000_000 * 10**9 + np.rint(block[:, 0] * 1e9).astype(np.int64)
+    nxt_c = nxt_r = -np.inf
+    for lo, hi in ((0, 1), (1, 50), (50, 50), (50, 120)):
+        b, lb = block[lo:hi], lt[lo:hi]
+        rows, nxt_c2, packed = cc.batch(lk, b, lb, nxt_c, interval_s)
+        if interval_s > 0:
+            ref_rows, nxt_r = select_reference(b[:, 0], nxt_r, interval_s)
+            nxt_c = nxt_c2
+            assert np.float64(nxt_c).tobytes() == np.float64(nxt_r).tobytes()
+        else:
+            ref_rows = np.arange(len(b))
+        assert rows.tolist() == ref_rows.tolist()
+        assert _messages(packed) == (_messages(_scene_updates(cc, b[ref_rows], lb[ref_rows])) if len(ref_rows) else [])
