@@ -858,20 +858,28 @@ class McapLogger(Observer):
         """The component's frames at sample rows ``vals``: (rows, 7 per frame: translation x, y, z,
         quaternion x, y, z, w; identity without rotation), by the frames' compiled
         :class:`ValueProgram` or :meth:`_tf_values_reference` (the same doubles)."""
-        key = tuple((tuple(pos), None if rot is None else tuple(rot)) for _, pos, rot in c.frames)
-        prog = _TF_PROGRAMS.get(key)
-        if prog is None:
-            if len(_TF_PROGRAMS) > 64:
-                _TF_PROGRAMS.clear()
-            prog = _TF_PROGRAMS[key] = ValueProgram()
-            for pos, rot in key:
-                prog.copy(pos)
-                if rot is None:
-                    prog.const((0.0, 0.0, 0.0, 1.0))
-                else:
-                    prog.quaternion(rot)
         lk = log_kernel()
-        return self._tf_values_reference(c, vals) if lk is None else prog.run(vals, lk=lk)
+        if lk is None:
+            return self._tf_values_reference(c, vals)
+        frames = c.frames
+        got = _TF_BY_FRAMES.get(id(frames))      # (the frames list kept: its id is not reused meanwhile)
+        if got is None or got[0] is not frames or len(got[0]) != got[2]:
+            key = tuple((tuple(pos), None if rot is None else tuple(rot)) for _, pos, rot in frames)
+            prog = _TF_PROGRAMS.get(key)
+            if prog is None:
+                if len(_TF_PROGRAMS) > 64:
+                    _TF_PROGRAMS.clear()
+                prog = _TF_PROGRAMS[key] = ValueProgram()
+                for pos, rot in key:
+                    prog.copy(pos)
+                    if rot is None:
+                        prog.const((0.0, 0.0, 0.0, 1.0))
+                    else:
+                        prog.quaternion(rot)
+            if len(_TF_BY_FRAMES) > 64:
+                _TF_BY_FRAMES.clear()
+            got = _TF_BY_FRAMES[id(frames)] = (frames, prog, len(frames))
+        return got[1].run(vals, lk=lk)
 
     def _tf_values_reference(self, c: _ComponentLog, vals: np.ndarray) -> np.ndarray:
         """:meth:`_tf_values` in numpy: every frame's quaternion in one call."""
@@ -930,35 +938,44 @@ class McapLogger(Observer):
     def _tf_stream_c(self, lk, tf: list) -> tuple[int, np.ndarray, Packed] | None:
         """:meth:`_tf_stream` by ``lk_tf_merge`` (None where an entry's instants do not increase: the
         caller's reference then)."""
-        ks = tuple(x[1] for x in tf)
-        comp = self._tf_composer(ks)
-        n_frames = [len(self._comps[k].frames) for k in ks]
-        lts = [np.ascontiguousarray(x[0], dtype=np.int64) for x in tf]
-        vals = [np.ascontiguousarray(x[2], dtype=np.float64) for x in tf]
-        for lt, v, nf in zip(lts, vals, n_frames):
-            if v.shape != (len(lt), 7 * nf):
-                raise ValueError(f"/tf: {v.shape} values for {len(lt)} instants of {nf} frames")
-        m = np.array([len(lt) for lt in lts], dtype=np.uint64)
-        item0 = np.cumsum([0] + n_frames[:-1]).astype(np.int64)
-        total_m = int(m.sum())
-        n_items = len(comp.sizes)
-        cap = total_m * (n_items * 25 + int(comp.tpl_off[-1]))
+        ks = tuple([x[1] for x in tf])
+        lay = self._tf_composers.get(("merge", *ks))       # (the composers' dict: keys of ints there)
+        if lay is None:
+            comp = self._tf_composer(ks)
+            n_frames = [len(self._comps[k].frames) for k in ks]
+            item0 = np.array([sum(n_frames[:i]) for i in range(len(ks))] + n_frames, dtype=np.int64)
+            per_msg = len(comp.sizes) * 25 + int(comp.tpl_off[-1])
+            lay = self._tf_composers[("merge", *ks)] = (comp, item0, item0.ctypes.data,
+                                                        item0.ctypes.data + 8 * len(ks), [7 * f for f in n_frames],
+                                                        sum(n_frames), per_msg)
+        comp, _, item0_addr, n_items_addr, widths, static0, per_msg = lay
+        keep, addr = [], []                 # the entries' arrays (kept alive), their addresses and counts
+        for (lt, _, v), w in zip(tf, widths):
+            lt = np.ascontiguousarray(lt, dtype=np.int64)
+            v = np.ascontiguousarray(v, dtype=np.float64)
+            if v.shape != (len(lt), w):
+                raise ValueError(f"/tf: {v.shape} values for {len(lt)} instants of {w // 7} frames")
+            keep += (lt, v)
+            addr += (_address(lt), _address(v), len(lt))
+        ent = np.array(addr, dtype=np.uint64).reshape(-1, 3).T.copy()      # rows: instants, values, counts
+        total_m = int(ent[2].sum())
+        cap = total_m * per_msg
         out = np.empty(max(cap, 1), dtype=np.uint8)
-        off = np.empty(total_m + 1, dtype=np.int64)
-        out_lt = np.empty(max(total_m, 1), dtype=np.int64)
-        lts_addr = np.array([_address(x) for x in lts], dtype=np.uint64)
-        vals_addr = np.array([_address(x) for x in vals], dtype=np.uint64)
+        res = np.empty(2 * total_m + 2, dtype=np.int64)                     # starts (and the end), log times
         tpl, tpl_off, dpos, val_off = comp._addr
-        count = lk.tf_merge(len(tf), _address(lts_addr), _address(m), _address(vals_addr), _address(item0),
-                            _address(np.array(n_frames, dtype=np.int64)), sum(n_frames), len(self._static_tf),
-                            0x0a, tpl, tpl_off, dpos, val_off, _address(out), cap, _address(off), _address(out_lt),
-                            total_m)
+        e_addr = _address(ent)
+        r_addr = _address(res)
+        count = lk.tf_merge(len(tf), e_addr, e_addr + 16 * len(tf), e_addr + 8 * len(tf), item0_addr, n_items_addr,
+                            static0, len(self._static_tf), 0x0a, tpl, tpl_off, dpos, val_off, _address(out), cap,
+                            r_addr, r_addr + 8 * (total_m + 1), total_m)
+        del keep
         if count == _FAILED - 1:
             return None
         if count == _FAILED:
             raise AssertionError("/tf: the batch did not fit its buffer")
-        off = off[:count + 1]
-        return self._tf_channel, out_lt[:count], Packed(out[:int(off[-1])], off[:-1], np.diff(off))
+        off = res[:count + 1]
+        return (self._tf_channel, res[total_m + 1:total_m + 1 + count],
+                Packed(out[:int(off[-1])], off[:-1], np.diff(off)))
 
     def _tf_stream_reference(self, tf: list) -> tuple[int, np.ndarray, list[bytes]]:
         """:meth:`_tf_stream` by instant, each message joined from its frames' tails (any instants)."""
@@ -986,6 +1003,7 @@ class McapLogger(Observer):
 #: /tf's value programs by the frames' columns, and its composers by the frames' templates: built
 #: once per process (a session's drives share them)
 _TF_PROGRAMS: dict[tuple, ValueProgram] = {}
+_TF_BY_FRAMES: dict[int, tuple[list, ValueProgram, int]] = {}     # id(a component's frames) -> program
 _TF_COMPOSERS: dict[tuple, Composer] = {}
 
 
