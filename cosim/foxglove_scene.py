@@ -217,25 +217,32 @@ def _x_to(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return q, length
 
 
+_POINT_DTYPE = np.dtype([("t1", "u1", 3), ("x", "<f8"), ("t2", "u1"), ("y", "<f8"), ("t3", "u1"), ("z", "<f8")])
+
+
 class _TrailState:
     def __init__(self, item: Trail, cols: list[int], frame_id: str, interval_s: float):
         from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
         from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
 
         self.item, self.cols, self.interval_s = item, cols, interval_s
-        self.head = SceneEntity(frame_id=frame_id, id=item.entity).SerializeToString()
-        line = LinePrimitive(type=LinePrimitive.LINE_STRIP, thickness=2.0 * abs(item.radius),
-                             scale_invariant=item.radius < 0, color=_rgba(item.color))
-        line.pose.orientation.w = 1.0
-        self.line_head = line.SerializeToString()
+        heads = _TRAIL_HEADS.get((item, frame_id))
+        if heads is None:
+            line = LinePrimitive(type=LinePrimitive.LINE_STRIP, thickness=2.0 * abs(item.radius),
+                                 scale_invariant=item.radius < 0, color=_rgba(item.color))
+            line.pose.orientation.w = 1.0
+            if len(_TRAIL_HEADS) > 64:
+                _TRAIL_HEADS.clear()
+            heads = _TRAIL_HEADS[(item, frame_id)] = (
+                SceneEntity(frame_id=frame_id, id=item.entity).SerializeToString(), line.SerializeToString())
+        self.head, self.line_head = heads
         self.points: list[np.ndarray] = []
         self.point_records = bytearray()
         self.times: list[np.ndarray] = []
         self.next_t = -np.inf
         self.last: tuple[int, float] | None = None       # (log ns, t) of the last sample seen
         self.sent_last = True
-        self.point_dtype = np.dtype([("t1", "u1", 3), ("x", "<f8"), ("t2", "u1"), ("y", "<f8"),
-                                     ("t3", "u1"), ("z", "<f8")])
+        self.point_dtype = _POINT_DTYPE
 
     def records(self, pts: np.ndarray) -> bytes:
         """The points as LinePrimitive.points records (field 5: Point3 of 27 bytes, x y z fields 1-3)."""
@@ -366,6 +373,10 @@ class _TrailState:
 
 #: entity codecs by (item, frame id, the item's columns): immutable once built
 _CODECS: dict[tuple, _EntityCodec] = {}
+#: FoxgloveSceneWriter._plan's results by (scene items, frame id, components, their signals)
+_PLANS: dict[tuple, tuple] = {}
+#: a trail's entity head and line head by (item, frame id)
+_TRAIL_HEADS: dict[tuple, tuple[bytes, bytes]] = {}
 
 
 class FoxgloveSceneWriter(ChannelWriter):
@@ -388,12 +399,31 @@ class FoxgloveSceneWriter(ChannelWriter):
         from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 
         self._channel = ctx.register_channel(self.topic, foxglove_schema(SceneUpdate), {"golfsim.kind": "scene"})
+        # what the scene draws from which columns: the same for every run of the same components and
+        # signals (a session's drives), so planned once per process
+        key = (self.scene.items, self.frame_id, tuple(ctx.components), tuple(map(tuple, ctx.signal_names)))
+        plan = _PLANS.get(key)
+        if plan is None:
+            if len(_PLANS) > 32:
+                _PLANS.clear()
+            plan = _PLANS[key] = self._plan(ctx)
+        codecs, trails, skipped = plan
+        self.skipped += skipped
+        self._codecs = dict(codecs)
+        for k, item, cols in trails:
+            self._trails.setdefault(k, []).append(_TrailState(item, cols, self.frame_id, self.trail_interval_s))
+
+    def _plan(self, ctx: WriterContext) -> tuple[dict[int, _ComponentCodec], list[tuple], list[tuple[str, str]]]:
+        """(component -> its entities' codec, the trails (component, item, point columns), the items
+        skipped and why) of this scene in the run ``ctx`` describes."""
         by_name = {c: k for k, c in enumerate(ctx.components)}
         columns: dict[int, dict[str, int]] = {}
+        codecs: dict[int, list[_EntityCodec]] = {}
+        trails, skipped = [], []
         for item in self.scene.items:
             k = by_name.get(item.component)
             if k is None:
-                self.skipped.append((item.entity, f"component {item.component!r} not in the run"))
+                skipped.append((item.entity, f"component {item.component!r} not in the run"))
                 continue
             cols = columns.get(k)
             if cols is None:
@@ -401,11 +431,10 @@ class FoxgloveSceneWriter(ChannelWriter):
             names = item_names(item)
             missing = [n for n in names if n not in cols]
             if missing:
-                self.skipped.append((item.entity, f"{item.component} lacks {', '.join(missing[:4])}"))
+                skipped.append((item.entity, f"{item.component} lacks {', '.join(missing[:4])}"))
                 continue
             if isinstance(item, Trail):
-                self._trails.setdefault(k, []).append(
-                    _TrailState(item, [cols[n] for n in item.point], self.frame_id, self.trail_interval_s))
+                trails.append((k, item, [cols[n] for n in item.point]))
             else:
                 key = (item, self.frame_id, tuple(cols[n] for n in names))
                 codec = _CODECS.get(key)       # built once per process (a session's drives share them)
@@ -413,8 +442,8 @@ class FoxgloveSceneWriter(ChannelWriter):
                     if len(_CODECS) > 256:
                         _CODECS.clear()
                     codec = _CODECS[key] = self._codec(item, cols)
-                self._codecs.setdefault(k, []).append(codec)
-        self._codecs = {k: _component_codec(c) for k, c in self._codecs.items()}
+                codecs.setdefault(k, []).append(codec)
+        return {k: _component_codec(c) for k, c in codecs.items()}, trails, skipped
 
     def _codec(self, item, cols: dict[str, int]) -> _EntityCodec:
         from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
