@@ -21,9 +21,13 @@ is watched at, faster than a display refreshes), which keeps the logging cost sm
 
 Hot path: each entity's message is built once with the official ``foxglove_schemas_protobuf``
 classes, with a distinct sentinel in every variable double; the sentinels' byte offsets make it a
-fixed template, and a component's entities are one :class:`~golfsim.cosim.mcap_layout.Composer`:
-a batch of samples becomes its SceneUpdates in one call (compiled, cosim/log_kernel.c), packed in
-one buffer. Only the timestamp and the metadata (a few bytes, variable length) are made per message.
+fixed template, and a component's entities are one :class:`~golfsim.cosim.mcap_layout.Composer`
+with one :class:`~golfsim.cosim.mcap_layout.ValueProgram` (the entities' doubles from a sample row):
+a block of samples becomes its SceneUpdates in one compiled call (cosim/log_kernel.c
+``lk_scene_batch``: the rate's selection, the values, the heads with the timestamp and ``sim_time_s``
+written by the interpreter's own float repr), packed in one buffer; the trail's messages likewise
+(``lk_trail``). Without the compiled helpers the same bytes come from the numpy and Python
+references (``_scene_updates``, ``_TrailState.encode_reference``; tests/cosim/test_log_kernel.py).
 """
 from __future__ import annotations
 
@@ -135,7 +139,6 @@ class _ComponentCodec:
             sb, sl = (block, log_ns) if rows is None else (block[rows], log_ns[rows])
             return _scene_updates(self, sb, sl)
         return self.composer.compose_rows(lk, self.program, block, log_ns, rows, REPR_TIMES)
-
 
     def batch(self, lk, block: np.ndarray, log_ns: np.ndarray, nxt: float, interval_s: float
               ) -> tuple[np.ndarray, float, Packed]:

@@ -12,7 +12,19 @@
  *                   template with the sample's doubles written in (mcap_layout.Composer);
  *   lk_quaternions  rotation matrices (parent <- child) as unit quaternions (x, y, z, w), w >= 0, by
  *                   Shepperd's method with numpy's reference's operations in its order
- *                   (mcap_layout.rotation_to_quaternion), so both give the same doubles.
+ *                   (mcap_layout.rotation_to_quaternion), so both give the same doubles;
+ *   the Foxglove scene and /tf (foxglove_scene.py, mcap_log.py's /tf methods):
+ *   lk_select       the first sample at or after the next instant, then one per interval (the scene's
+ *                   and /tf's rates; mcap_layout.select_reference); lk_select_sorted the trail's (its
+ *                   searchsorted steps, numpy's bisection);
+ *   lk_values       value programs: a sample row's doubles for the scene's entities and /tf's frames
+ *                   (copies, a rotation's quaternion, an arrow's quaternion and lengths; the numpy
+ *                   references' operations in their order);
+ *   lk_compose_stamped, lk_compose_rows, lk_scene_batch
+ *                   lk_compose with the heads written here (timestamp, and the entity metadata
+ *                   sim_time_s = repr of the sample time by the interpreter's own float repr);
+ *   lk_trail        the trail's messages from the points' records so far;
+ *   lk_tf_merge     /tf's FrameTransforms batches, the components' instants merged.
  */
 #include <float.h>
 #include <math.h>

@@ -228,7 +228,8 @@ class LogKernel:
                              ctypes.cast(api.PyMem_Free, p).value or 0)
         except (AttributeError, OSError):
             self.repr_fns = (0, 0)
-        if not all(self.repr_fns):
+        # the helpers keep the texts by the doubles' bits with the GIL held: not on a build without one
+        if not all(self.repr_fns) or not getattr(sys, "_is_gil_enabled", lambda: True)():
             self.repr_fns = (0, 0)
         self.values = ctypes.CFUNCTYPE(u64, p, u64, i64, p, p, u64, p, p, u64)(("lk_values", dll))
         self.trail = ctypes.PYFUNCTYPE(u64, u64, p, p, s, u64, u64, s, u64, s, u64, p, u64, p, u64, p, p, i64, p, p)(

@@ -473,3 +473,22 @@ def test_scene_batch_is_the_references_selection_and_updates(interval_s):
             ref_rows = np.arange(len(b))
         assert rows.tolist() == ref_rows.tolist()
         assert _messages(packed) == (_messages(_scene_updates(cc, b[ref_rows], lb[ref_rows])) if len(ref_rows) else [])
+
+
+@needs_kernel
+def test_without_the_interpreters_repr_the_texts_are_made_in_python(monkeypatch):
+    """Where the interpreter's float repr cannot be called from C (no ctypes.pythonapi, a build
+    without the GIL: ``repr_fns`` = 0), the scene's and the trail's compiled messages take the texts
+    made in Python: the same bytes as the references."""
+    from golfsim.cosim.foxglove_scene import _scene_updates, _TrailState
+    from golfsim.cosim.scene_items import Trail
+    monkeypatch.setattr(lk, "repr_fns", (0, 0))
+    cc, width = _scene_codec()
+    rng = np.random.default_rng(13)
+    block = _special_rows(rng, 30, width)
+    lt = np.arange(30, dtype=np.int64) * 200_000 + 10**18
+    rows = np.array([0, 4, 9, 29])
+    assert _messages(cc.updates(lk, block, lt, rows)) == _messages(_scene_updates(cc, block[rows], lt[rows]))
+    item = Trail("t", "c", ("r[1]", "r[2]", "r[3]"), max_points=20)
+    a, b = _TrailState(item, [1, 2, 3], "world", 0.0), _TrailState(item, [1, 2, 3], "world", 0.0)
+    assert _messages(a.encode(block[:, :4], lt, lk)[1]) == _messages(b.encode_reference(block[:, :4], lt)[1])
