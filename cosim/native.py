@@ -246,8 +246,18 @@ def _load_log() -> LogKernel:
     return LogKernel(ctypes.CDLL(str(path)))
 
 
+#: the environment as CPython keeps it (os.environ's bytes mapping, updated by every os.environ
+#: change): a missing key looked up without os.environ.get's KeyError (≈ 2 µs, the logger asks ≈ 50
+#: times a drive); None elsewhere (os.environ then)
+_ENV_DATA = getattr(os.environ, "_data", None) if os.name == "posix" else None
+_ENV_KEY = ENV.encode()
+
+
 def log_kernel() -> LogKernel | None:
     """The logger's compiled helpers, or None for their Python references (``GOLFSIM_STEP_KERNEL``
-    = python, or not built: a warning, as for the step)."""
+    = python, or not built: a warning, as for the step). Without ``GOLFSIM_STEP_KERNEL`` ("auto")
+    and once loaded, the loaded helpers at once (what :func:`_load_or_fall_back` returns then)."""
+    if _ENV_DATA is not None and _ENV_KEY not in _ENV_DATA and "log" in _loaded:
+        return _loaded["log"]
     return _load_or_fall_back("log", "the logger's compiled helpers are",
                               "the logger's Python path (the same log, slower)", _load_log)
