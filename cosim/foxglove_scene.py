@@ -142,7 +142,7 @@ class _ComponentCodec:
 
     def batch(self, lk, block: np.ndarray, log_ns: np.ndarray, nxt: float, interval_s: float
               ) -> tuple[np.ndarray, float, Packed]:
-        """(the rows drawn, the next instant, their SceneUpdates) of a block in one compiled call
+        """(the log times of the rows drawn, the next instant, their SceneUpdates) of a block in one compiled call
         (``lk_scene_batch``: at most one per ``interval_s`` > 0 from ``nxt`` on, as
         :func:`~golfsim.cosim.mcap_layout.select`; every row with 0); needs the interpreter's repr
         functions (``lk.repr_fns``)."""
@@ -152,7 +152,7 @@ class _ComponentCodec:
         if len(log_ns) != n:
             raise ValueError(f"{len(log_ns)} log times for {n} rows")
         cfg, cfg_addr, per_msg, scratch_addr = self._compiled(lk)
-        res = np.empty(2 * n + 1, dtype=np.int64)
+        res = np.empty(4 * n + 1, dtype=np.int64)     # rows, starts (and the end), lengths, log times
         cap = n * per_msg
         out = np.empty(max(cap, 1), dtype=np.uint8)
         nx = ctypes.c_double(nxt)
@@ -160,8 +160,8 @@ class _ComponentCodec:
                            ctypes.byref(nx), interval_s, _address(res), _address(out), cap, scratch_addr)
         if m == _FAILED:
             raise AssertionError("scene batch: a column outside the block, or the messages did not fit")
-        off = res[n:n + m + 1]
-        return res[:m], nx.value, Packed(out[:int(off[-1])], off[:-1], np.diff(off))
+        return (res[3 * n + 1:3 * n + 1 + m], nx.value,
+                Packed(out[:int(res[n + m])], res[n:n + m], res[2 * n + 1:2 * n + 1 + m]))
 
     def _compiled(self, lk) -> tuple[np.ndarray, int, int, int]:
         """lk_scene_batch's configuration (its addresses: the composer's and the program's arrays, the
@@ -506,11 +506,11 @@ class FoxgloveSceneWriter(ChannelWriter):
         out = []
         codecs = self._codecs.get(k)
         if codecs and lk is not None and lk.repr_fns[0]:    # one compiled call
-            rows, nxt, msgs = codecs.batch(lk, block, log_ns, self._next_t.get(k, -np.inf), self.min_interval_s)
+            lts, nxt, msgs = codecs.batch(lk, block, log_ns, self._next_t.get(k, -np.inf), self.min_interval_s)
             if self.min_interval_s > 0:
                 self._next_t[k] = nxt
-            if len(msgs.lengths):
-                out.append((self._channel, log_ns[rows], msgs))
+            if len(lts):
+                out.append((self._channel, lts, msgs))
             codecs = None
         if codecs:
             rows = None                     # the samples drawn (None: all)

@@ -600,9 +600,10 @@ EXPORT uint64_t lk_tf_merge(uint64_t n_ent, const uint64_t *lts_addr, const uint
  * the message of lk_compose_rows (values by the program, the row's log time lt[row], sim_time_s = repr
  * of its time through to_string). cfg (built once per component, foxglove_scene._ComponentCodec):
  * stamp tag, nv, n_items, tag, tpl, tpl_off, dpos, val_off, prog, n_prog, consts, to_string, mem_free,
- * the largest column the program reads. res (2 n_block + 1): the selected rows at res[0 .. m), the
- * messages' starts at res[n_block .. n_block + m], the last one the end. Returns m, or UINT64_MAX (a
- * column outside the block's width, the messages longer than cap, no repr function). */
+ * the largest column the program reads. res (4 n_block + 1): the selected rows at res[0 .. m), the
+ * messages' starts at res[n_block .. n_block + m] (the last one the end), their lengths at
+ * res[2 n_block + 1 ..] and log times at res[3 n_block + 1 ..]. Returns m, or UINT64_MAX (a column
+ * outside the block's width, the messages longer than cap, no repr function). */
 EXPORT uint64_t lk_scene_batch(const int64_t *cfg, const double *block, uint64_t n_block, int64_t row_stride,
                                uint64_t width, const int64_t *lt, int64_t select, double *next, double iv,
                                int64_t *res, uint8_t *out, uint64_t cap, double *scratch) {
@@ -625,5 +626,12 @@ EXPORT uint64_t lk_scene_batch(const int64_t *cfg, const double *block, uint64_t
                                      (const int64_t *)(uintptr_t)cfg[6], (const int64_t *)(uintptr_t)cfg[7], out, cap,
                                      res + n_block, scratch, (const void *)(uintptr_t)cfg[11],
                                      (const void *)(uintptr_t)cfg[12]);
-    return total == UINT64_MAX ? UINT64_MAX : m;
+    if (total == UINT64_MAX)
+        return UINT64_MAX;
+    int64_t *starts = res + n_block, *lengths = res + 2 * n_block + 1, *lts = res + 3 * n_block + 1;
+    for (uint64_t i = 0; i < m; i++) {
+        lengths[i] = starts[i + 1] - starts[i];
+        lts[i] = lt[res[i]];
+    }
+    return m;
 }

@@ -450,7 +450,7 @@ def test_tf_values_and_uneven_instants_are_the_references():
 @pytest.mark.parametrize("interval_s", [0.0, 1e-3])
 def test_scene_batch_is_the_references_selection_and_updates(interval_s):
     """lk_scene_batch (the rows at the scene's rate and their SceneUpdates in one call) gives the
-    reference loop's rows and next instant and _scene_updates' messages of those rows, block by block
+    reference loop's rows (their log times) and next instant and _scene_updates' messages of those rows, block by block
     (the instant carried over), with a repeated and a decreasing time."""
     from golfsim.cosim.foxglove_scene import _scene_updates
     from golfsim.cosim.mcap_layout import select_reference
@@ -464,14 +464,14 @@ def test_scene_batch_is_the_references_selection_and_updates(interval_s):
     nxt_c = nxt_r = -np.inf
     for lo, hi in ((0, 1), (1, 50), (50, 50), (50, 120)):
         b, lb = block[lo:hi], lt[lo:hi]
-        rows, nxt_c2, packed = cc.batch(lk, b, lb, nxt_c, interval_s)
+        lts, nxt_c2, packed = cc.batch(lk, b, lb, nxt_c, interval_s)
         if interval_s > 0:
             ref_rows, nxt_r = select_reference(b[:, 0], nxt_r, interval_s)
             nxt_c = nxt_c2
             assert np.float64(nxt_c).tobytes() == np.float64(nxt_r).tobytes()
         else:
             ref_rows = np.arange(len(b))
-        assert rows.tolist() == ref_rows.tolist()
+        assert lts.tolist() == lb[ref_rows].tolist()
         assert _messages(packed) == (_messages(_scene_updates(cc, b[ref_rows], lb[ref_rows])) if len(ref_rows) else [])
 
 
