@@ -74,6 +74,7 @@ from .interrupts import deferred
 from .mcap_file import COMPRESSIONS, BulkWriter, Packed, record_dtype
 from .mcap_io import LogFile, LogWriteError, salvage
 from .mcap_layout import (
+    _FAILED,
     ERRORS_TOPIC,
     EVENTS_TOPIC,
     FORMAT,
@@ -85,14 +86,18 @@ from .mcap_layout import (
     TF_TOPIC,
     Composer,
     StaticFrame,
+    ValueProgram,
+    _address,
     _frame_transforms_schema,
     _FrameCodec,
     _len_field,
+    _select_c,
     _timestamp_field,
     foxglove_schema,
     log_time_ns,
     parameters_topic,
     rotation_to_quaternion,
+    select_reference,
     signals_topic,
     small_varint,
     timestamp_fields,
@@ -114,6 +119,7 @@ from .mcap_read import (
     read_signal_tables,
     read_signals,
 )
+from .native import log_kernel
 from .observer import Event, Observer, RunError, RunInfo
 from .protoschema import (
     TYPE_DOUBLE,
@@ -886,21 +892,42 @@ class McapLogger(Observer):
 
     def _tf_rows(self, c: _ComponentLog, times: np.ndarray) -> np.ndarray:
         """Rows of the buffered samples that get /tf entries: the first at or after the component's
-        next /tf instant, then one per tf_interval_s."""
-        sel = []
-        nxt = c.next_tf_t
-        eps = 1e-9            # s, the log time's resolution: 0.0009 + 0.001 is not after 0.0019
-        iv = self.tf_interval_s
-        for i, t in enumerate(times.tolist()):       # the first at or after the next instant, in time order
-            if t >= nxt - eps:
-                sel.append(i)
-                nxt = t + iv
-        c.next_tf_t = nxt
-        return np.array(sel, dtype=np.intp)
+        next /tf instant, then one per tf_interval_s (:func:`~golfsim.cosim.mcap_layout.select`;
+        eps = 1e-9 s, the log time's resolution: 0.0009 + 0.001 is not after 0.0019)."""
+        lk = log_kernel()
+        sel, c.next_tf_t = (select_reference(times, c.next_tf_t, self.tf_interval_s, 1e-9) if lk is None
+                            else _select_c(lk, times, c.next_tf_t, self.tf_interval_s, 1e-9))
+        return sel
 
     def _tf_values(self, c: _ComponentLog, vals: np.ndarray) -> np.ndarray:
         """The component's frames at sample rows ``vals``: (rows, 7 per frame: translation x, y, z,
-        quaternion x, y, z, w), every frame's quaternion in one call (identity without rotation)."""
+        quaternion x, y, z, w; identity without rotation), by the frames' compiled
+        :class:`ValueProgram` or :meth:`_tf_values_reference` (the same doubles)."""
+        lk = log_kernel()
+        if lk is None:
+            return self._tf_values_reference(c, vals)
+        frames = c.frames
+        got = _TF_BY_FRAMES.get(id(frames))      # (the frames list kept: its id is not reused meanwhile)
+        if got is None or got[0] is not frames or len(got[0]) != got[2]:
+            key = tuple((tuple(pos), None if rot is None else tuple(rot)) for _, pos, rot in frames)
+            prog = _TF_PROGRAMS.get(key)
+            if prog is None:
+                if len(_TF_PROGRAMS) > 64:
+                    _TF_PROGRAMS.clear()
+                prog = _TF_PROGRAMS[key] = ValueProgram()
+                for pos, rot in key:
+                    prog.copy(pos)
+                    if rot is None:
+                        prog.const((0.0, 0.0, 0.0, 1.0))
+                    else:
+                        prog.quaternion(rot)
+            if len(_TF_BY_FRAMES) > 64:
+                _TF_BY_FRAMES.clear()
+            got = _TF_BY_FRAMES[id(frames)] = (frames, prog, len(frames))
+        return got[1].run(vals, lk=lk)
+
+    def _tf_values_reference(self, c: _ComponentLog, vals: np.ndarray) -> np.ndarray:
+        """:meth:`_tf_values` in numpy: every frame's quaternion in one call."""
         m = len(vals)
         out = np.empty((m, 7 * len(c.frames)))
         rot = [f[2] for f in c.frames if f[2] is not None]
@@ -918,26 +945,85 @@ class McapLogger(Observer):
 
     def _tf_composer(self, ks: tuple[int, ...]) -> Composer:
         """FrameTransforms of the frames of components ``ks`` (in order) and the static frames: per
-        frame a FrameTransform (field 1) = the instant's timestamp and the frame's tail."""
+        frame a FrameTransform (field 1) = the instant's timestamp and the frame's tail (built once
+        per process for the same frames: ``_TF_COMPOSERS``)."""
         got = self._tf_composers.get(ks)
         if got is None:
             codecs = [f[0] for k in ks for f in self._comps[k].frames]
-            got = self._tf_composers[ks] = Composer(
-                0x0a, [cd.template for cd in codecs] + list(self._static_tf),
-                [cd.positions for cd in codecs] + [[] for _ in self._static_tf])
+            templates = [cd.template for cd in codecs] + list(self._static_tf)
+            positions = [cd.positions for cd in codecs] + [[] for _ in self._static_tf]
+            key = (tuple(templates), tuple(map(tuple, positions)))
+            got = _TF_COMPOSERS.get(key)
+            if got is None:
+                if len(_TF_COMPOSERS) > 64:
+                    _TF_COMPOSERS.clear()
+                got = _TF_COMPOSERS[key] = Composer(0x0a, templates, positions)
+            self._tf_composers[ks] = got
         return got
 
     def _tf_stream(self, tf: list) -> tuple[int, np.ndarray, list[bytes] | Packed]:
         """One FrameTransforms per instant: the frames of every component at that log time, then the
-        static frames, each a FrameTransform (field 1) with the instant's timestamp. When every
-        component has the same instants (the usual case), the messages are composed at once
-        (:class:`Composer`); otherwise by instant from each frame's tail."""
+        static frames, each a FrameTransform (field 1) with the instant's timestamp. Compiled
+        (``lk_tf_merge``: the entries' instants merged, any instants); without the helpers, when every
+        component has the same instants (the usual case), composed at once (:class:`Composer`),
+        otherwise :meth:`_tf_stream_reference` (by instant from each frame's tail)."""
+        lk = log_kernel()
+        if lk is not None and len(tf) <= 64:
+            got = self._tf_stream_c(lk, tf)
+            if got is not None:
+                return got
         lts0 = tf[0][0]
         if all(len(x[0]) == len(lts0) and np.array_equal(x[0], lts0) for x in tf[1:]) and (
                 len(lts0) < 2 or bool(np.all(np.diff(lts0) > 0))):
             comp = self._tf_composer(tuple(x[1] for x in tf))
             vals = np.hstack([x[2] for x in tf]) if len(tf) > 1 else tf[0][2]
-            return self._tf_channel, lts0.astype(np.int64), comp.compose(timestamp_fields(lts0), vals)
+            return self._tf_channel, lts0.astype(np.int64), comp.compose_stamped(lts0, vals)
+        return self._tf_stream_reference(tf)
+
+    def _tf_stream_c(self, lk, tf: list) -> tuple[int, np.ndarray, Packed] | None:
+        """:meth:`_tf_stream` by ``lk_tf_merge`` (None where an entry's instants do not increase: the
+        caller's reference then)."""
+        ks = tuple([x[1] for x in tf])
+        lay = self._tf_composers.get(("merge", *ks))       # (the composers' dict: keys of ints there)
+        if lay is None:
+            comp = self._tf_composer(ks)
+            n_frames = [len(self._comps[k].frames) for k in ks]
+            item0 = np.array([sum(n_frames[:i]) for i in range(len(ks))] + n_frames, dtype=np.int64)
+            per_msg = len(comp.sizes) * 25 + int(comp.tpl_off[-1])
+            lay = self._tf_composers[("merge", *ks)] = (comp, item0, item0.ctypes.data,
+                                                        item0.ctypes.data + 8 * len(ks), [7 * f for f in n_frames],
+                                                        sum(n_frames), per_msg)
+        comp, _, item0_addr, n_items_addr, widths, static0, per_msg = lay
+        keep, addr = [], []                 # the entries' arrays (kept alive), their addresses and counts
+        for (lt, _, v), w in zip(tf, widths):
+            lt = np.ascontiguousarray(lt, dtype=np.int64)
+            v = np.ascontiguousarray(v, dtype=np.float64)
+            if v.shape != (len(lt), w):
+                raise ValueError(f"/tf: {v.shape} values for {len(lt)} instants of {w // 7} frames")
+            keep += (lt, v)
+            addr += (_address(lt), _address(v), len(lt))
+        ent = np.array(addr, dtype=np.uint64).reshape(-1, 3).T.copy()      # rows: instants, values, counts
+        total_m = int(ent[2].sum())
+        cap = total_m * per_msg
+        out = np.empty(max(cap, 1), dtype=np.uint8)
+        res = np.empty(2 * total_m + 2, dtype=np.int64)                     # starts (and the end), log times
+        tpl, tpl_off, dpos, val_off = comp._addr
+        e_addr = _address(ent)
+        r_addr = _address(res)
+        count = lk.tf_merge(len(tf), e_addr, e_addr + 16 * len(tf), e_addr + 8 * len(tf), item0_addr, n_items_addr,
+                            static0, len(self._static_tf), 0x0a, tpl, tpl_off, dpos, val_off, _address(out), cap,
+                            r_addr, r_addr + 8 * (total_m + 1), total_m)
+        del keep
+        if count == _FAILED - 1:
+            return None
+        if count == _FAILED:
+            raise AssertionError("/tf: the batch did not fit its buffer")
+        off = res[:count + 1]
+        return (self._tf_channel, res[total_m + 1:total_m + 1 + count],
+                Packed(out[:int(off[-1])], off[:-1], np.diff(off)))
+
+    def _tf_stream_reference(self, tf: list) -> tuple[int, np.ndarray, list[bytes]]:
+        """:meth:`_tf_stream` by instant, each message joined from its frames' tails (any instants)."""
         by_time: dict[int, list[bytes]] = {}
         for lts, k, v in tf:
             frames = self._comps[k].frames
@@ -957,6 +1043,13 @@ class McapLogger(Observer):
                 parts += (b"\x0a", sv(lts_ + len(tail)), ts, tail)
             out.append(b"".join(parts))
         return self._tf_channel, np.array(times, dtype=np.int64), out
+
+
+#: /tf's value programs by the frames' columns, and its composers by the frames' templates: built
+#: once per process (a session's drives share them)
+_TF_PROGRAMS: dict[tuple, ValueProgram] = {}
+_TF_BY_FRAMES: dict[int, tuple[list, ValueProgram, int]] = {}     # id(a component's frames) -> program
+_TF_COMPOSERS: dict[tuple, Composer] = {}
 
 
 def _json_default(obj):

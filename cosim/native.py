@@ -8,7 +8,8 @@ Before the first call the library is checked: it must be compiled from the insta
 mirrors below (``cs_layout``); otherwise a warning and the Python step. ``GOLFSIM_STEP_KERNEL=python``
 chooses the Python step, ``=c`` makes a missing or mismatched library an error.
 
-``log_kernel()``: the MCAP logger's helpers (``log_kernel.c``: ``lk_gather``, ``lk_quaternions``),
+``log_kernel()``: the MCAP logger's helpers (``log_kernel.c``: ``lk_gather``, ``lk_quaternions``, the
+scene's and ``/tf``'s messages),
 checked the same way (its source's SHA-256), or None for their Python references (the same
 bytes, slower); ``GOLFSIM_STEP_KERNEL`` chooses for both.
 """
@@ -188,9 +189,10 @@ LOG_SOURCE = HERE / "log_kernel.c"
 
 
 class LogKernel:
-    """The loaded ``log_kernel.c``: ``gather(dst, n, addr, len)``, ``quaternions(R, n, stride, q)`` and
-    ``compose(...)``
-    (ctypes functions taking addresses; cosim/mcap_file.py and cosim/mcap_layout.py call them)."""
+    """The loaded ``log_kernel.c``: ``gather(dst, n, addr, len)``, ``quaternions(R, n, stride, q)``,
+    ``compose(...)``, ``compose_stamped(...)``, ``compose_rows(...)``, ``scene_batch(...)``, ``tf_merge(...)``, ``select(...)``, ``select_sorted(...)``, ``values(...)``
+    and ``trail(...)`` (ctypes functions taking addresses; cosim/mcap_file.py, cosim/mcap_layout.py and
+    cosim/foxglove_scene.py call them)."""
 
     def __init__(self, dll: ctypes.CDLL):
         sha = ctypes.CFUNCTYPE(ctypes.c_char_p)(("lk_source_sha256", dll))().decode()
@@ -203,6 +205,35 @@ class LogKernel:
         self.gather = ctypes.CFUNCTYPE(u64, p, u64, p, p)(("lk_gather", dll))
         self.quaternions = ctypes.CFUNCTYPE(None, p, u64, u64, p)(("lk_quaternions", dll))
         self.compose = ctypes.CFUNCTYPE(u64, u64, p, p, p, p, u64, u64, u64, p, p, p, p, p, p)(("lk_compose", dll))
+        i64, f8 = ctypes.c_int64, ctypes.c_double
+        self.select = ctypes.CFUNCTYPE(u64, p, u64, i64, p, f8, f8, p)(("lk_select", dll))
+        self.select_sorted = ctypes.CFUNCTYPE(u64, p, u64, i64, p, f8, p)(("lk_select_sorted", dll))
+        s = ctypes.c_char_p                  # bytes (their buffer), or None
+        self.compose_stamped = ctypes.CFUNCTYPE(u64, u64, p, u64, s, u64, p, u64, u64, u64, p, p, p, p, p, u64, p)(
+            ("lk_compose_stamped", dll))
+        # with the GIL held (PYFUNCTYPE): it may call the interpreter's repr of a double (below)
+        self.compose_rows = ctypes.PYFUNCTYPE(u64, u64, p, u64, s, u64, p, u64, i64, p, p, u64, p, u64, u64, p, p, p,
+                                              p, p, u64, p, p, p, p)(("lk_compose_rows", dll))
+        self.scene_batch = ctypes.PYFUNCTYPE(u64, p, p, u64, i64, u64, p, i64, p, f8, p, p, u64, p)(
+            ("lk_scene_batch", dll))
+        self.tf_merge = ctypes.CFUNCTYPE(u64, u64, p, p, p, p, p, u64, u64, u64, p, p, p, p, p, u64, p, p, u64)(
+            ("lk_tf_merge", dll))
+        self.sim_time_fields = ctypes.PYFUNCTYPE(u64, u64, p, p, u64, p, p, p)(("lk_sim_time_fields", dll))
+        # Python's repr of a float is PyOS_double_to_string(x, 'r', 0, Py_DTSF_ADD_DOT_0, NULL) and
+        # PyMem_Free of the string (Objects/floatobject.c float_repr): their addresses, for the helpers
+        # that write a sample time's repr (0: the texts are made in Python)
+        try:
+            api = ctypes.pythonapi
+            self.repr_fns = (ctypes.cast(api.PyOS_double_to_string, p).value or 0,
+                             ctypes.cast(api.PyMem_Free, p).value or 0)
+        except (AttributeError, OSError):
+            self.repr_fns = (0, 0)
+        # the helpers keep the texts by the doubles' bits with the GIL held: not on a build without one
+        if not all(self.repr_fns) or not getattr(sys, "_is_gil_enabled", lambda: True)():
+            self.repr_fns = (0, 0)
+        self.values = ctypes.CFUNCTYPE(u64, p, u64, i64, p, p, u64, p, p, u64)(("lk_values", dll))
+        self.trail = ctypes.PYFUNCTYPE(u64, u64, p, p, s, u64, u64, s, u64, s, u64, p, u64, p, u64, p, p, i64, p, p)(
+            ("lk_trail", dll))
 
 
 def _load_log() -> LogKernel:
@@ -215,8 +246,18 @@ def _load_log() -> LogKernel:
     return LogKernel(ctypes.CDLL(str(path)))
 
 
+#: the environment as CPython keeps it (os.environ's bytes mapping, updated by every os.environ
+#: change): a missing key looked up without os.environ.get's KeyError (≈ 2 µs, the logger asks ≈ 50
+#: times a drive); None elsewhere (os.environ then)
+_ENV_DATA = getattr(os.environ, "_data", None) if os.name == "posix" else None
+_ENV_KEY = ENV.encode()
+
+
 def log_kernel() -> LogKernel | None:
     """The logger's compiled helpers, or None for their Python references (``GOLFSIM_STEP_KERNEL``
-    = python, or not built: a warning, as for the step)."""
+    = python, or not built: a warning, as for the step). Without ``GOLFSIM_STEP_KERNEL`` ("auto")
+    and once loaded, the loaded helpers at once (what :func:`_load_or_fall_back` returns then)."""
+    if _ENV_DATA is not None and _ENV_KEY not in _ENV_DATA and "log" in _loaded:
+        return _loaded["log"]
     return _load_or_fall_back("log", "the logger's compiled helpers are",
                               "the logger's Python path (the same log, slower)", _load_log)
