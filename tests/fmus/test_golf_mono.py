@@ -216,17 +216,17 @@ def test_default_swing(default_swing):
 
 
 @pytest.mark.xfail(strict=True, reason="the default F (docs/golfer.md §13.8: nothing acts before the top) reaches its "
-                   "CoM low point at 0.3004 s and strikes at 0.311 s, past the quoted tour range's 0.30 s (the human "
+                   "CoM low point at 0.3013 s and strikes at 0.311 s, past the quoted tour range's 0.30 s (the human "
                    "check's target 0.25-0.32 s is met); E' (0.276 s) met it, S (0.234 s) did not")
 def test_default_downswing_duration_is_published(default_swing):
     """Met while E' was the default (docs/golfer.md §13.6: the CoM low point at 0.276 s, the strike at
-    0.286 s); the default F (§13.8) is 0.4 ms past the range's end at its low point."""
+    0.286 s); the default F (§13.8) is 1.3 ms past the range's end at its low point."""
     # docs/parameters.md §4 [pub]: downswing 0.25-0.30 s (a quoted tour figure: 0.264 s)
     assert 0.25 <= default_swing["t"] <= 0.30
 
 
 def test_default_peak_toe_deflection_is_a_drivers(default_swing):
-    """Met since F became the default (docs/golfer.md §13.8: nothing acts before the top; 14.2 cm in the
+    """Met since F became the default (docs/golfer.md §13.8: nothing acts before the top; 14.0 cm in the
     co-simulation); E' lagged 18.2 cm, S 33.6 cm (strict xfails until then)."""
     # the human check's target (orchestration/analysis/fingerprint.py, issue 25): |toe| <= 15 cm through the
     # swing (a stiff shaft's peak lag 'can exceed 3 inches', ClubTimes 2021 [weak]; this club under a human
@@ -235,8 +235,8 @@ def test_default_peak_toe_deflection_is_a_drivers(default_swing):
 
 
 @pytest.mark.xfail(strict=True, reason="the default F (docs/golfer.md §13.8) strikes 10 ms after its CoM low point "
-                   "(an upward strike, attack +10.6 deg): its lead is 2.63 cm at the low point, just under Table 10's "
-                   "2.7 cm, and 3.24 cm at the strike (tests/drive/test_default_drive_human.py); E' bent 3.2 cm here")
+                   "(an upward strike, attack +10.5 deg): its lead is 2.6 cm at the low point, just under Table 10's "
+                   "2.7 cm, and 3.2 cm at the strike (tests/drive/test_default_drive_human.py); E' bent 3.2 cm here")
 def test_default_shaft_bend_is_a_measured_drivers(default_swing):
     """Met from the two planes to E' (docs/golfer.md §13.4–13.6: E' 3.2 cm at the CoM low point, 3.9 cm
     at impact); the printed golfer's default bent it 18.5 cm. golf_mono has no ball: the CoM low point
