@@ -642,11 +642,12 @@ sys.exit(main(sys.argv[1:]))
 '''
 
 _RNG = random.Random(20)
-# the default drive's timeline (F, docs/golfer.md §13.8): the swing runs to ~0.313 s, the impact phase
-# from its snapshot (0.3106 s) through the impact at 0.31079 s to 0.33079 s (measured)
+# the default drive's timeline (F, docs/golfer.md §13.8, its swing re-optimised under the cut band): the swing
+# runs to ~0.314 s, the impact phase from the last sample before the face meets the ball (0.3114 s) through the
+# impact at 0.31149 s to 0.33149 s (measured)
 _KILLS = ([("swing", round(_RNG.uniform(0.05, 0.31), 4)) for _ in range(3)]
           + [("search", _RNG.randint(1, 30)) for _ in range(2)]
-          + [("impact", round(_RNG.uniform(0.3106, 0.3305), 4)) for _ in range(2)]
+          + [("impact", round(_RNG.uniform(0.3114, 0.3314), 4)) for _ in range(2)]
           + [("flight", round(_RNG.uniform(0.4, 5.0), 3)) for _ in range(2)])
 
 
