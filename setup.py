@@ -4,7 +4,8 @@ configuration is in pyproject.toml):
 - the master's communication step (cosim/step_kernel.c) as golfsim.cosim._step_kernel, a plain
   shared library that cosim/native.py loads through ctypes (optional: without a compiler the master
   steps in Python);
-- the MCAP logger's helpers (cosim/log_kernel.c: the chunk's gather, the quaternions) as
+- the MCAP logger's helpers (cosim/log_kernel.c: the chunk's gather, the quaternions, the composed
+  messages, the Foxglove scene's and /tf's selections, values, batches and trail) as
   golfsim.cosim._log_kernel, loaded the same way (optional: without it the logger's Python path);
 - in a wheel (not in an editable install), every component model built into an FMU for the wheel's
   platform, shipped as golfsim/fmus/prebuilt/<model>.fmu with the content hash of its sources, so an
