@@ -1,6 +1,7 @@
 """docs/fit.md shows what the code and the shipped files hold, not copies that drift: the column table
 the reader uses (columns.toml), and the fitted examples' tables (tools/doctables/fit_examples.py, from
-docs/players/*.fit_*.toml), each player file the fit of the session file shipped beside it."""
+docs/players/*.fit_*.toml, golfer B's, and docs/players/F/*.fit_*.toml, today's default golfer F's), each player
+file the fit of the session file shipped beside it."""
 import hashlib
 import math
 from pathlib import Path
@@ -11,18 +12,20 @@ from golfsim.orchestration.fit.session_file import formats_markdown
 from tools.doctables import fit_examples
 
 ROOT = Path(__file__).resolve().parents[2]
-FITS = sorted((ROOT / "docs" / "players").glob("*.fit_*.toml"))
+FITS = sorted(p for folder in fit_examples.FOLDERS for p in (ROOT / folder).glob("*.fit_*.toml"))
 
 
 def test_docs_table_is_the_shipped_table():
     assert formats_markdown() in (ROOT / "docs" / "fit.md").read_text()
 
 
-def test_docs_example_tables_are_the_player_files():
-    assert fit_examples.markdown() in (ROOT / "docs" / "fit.md").read_text()
+@pytest.mark.parametrize("folder", fit_examples.FOLDERS)
+def test_docs_example_tables_are_the_player_files(folder):
+    assert any((ROOT / folder).glob("*.fit_*.toml")), f"no fits in {folder}"
+    assert fit_examples.markdown(folder) in (ROOT / "docs" / "fit.md").read_text()
 
 
-@pytest.mark.parametrize("path", FITS, ids=[p.name for p in FITS])
+@pytest.mark.parametrize("path", FITS, ids=[str(p.relative_to(ROOT / "docs" / "players")) for p in FITS])
 def test_each_player_file_is_the_fit_of_the_shipped_session(path):
     f = fit_examples.read_player(path)["fit"]
     session = ROOT / f["session"]
@@ -45,7 +48,7 @@ def test_acceptance_marks_follow_the_issue_tolerances():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("path", FITS, ids=[p.name for p in FITS])
+@pytest.mark.parametrize("path", FITS, ids=[str(p.relative_to(ROOT / "docs" / "players")) for p in FITS])
 def test_each_shipped_player_file_drives_to_its_recorded_numbers(path, capsys):
     """`golfsim swing --params PLAYER.toml` (the command [fit] reproduce names) drives the shipped golfer to
     the club and ball speed its fit recorded: 1 %, the drive locating the impact where the search

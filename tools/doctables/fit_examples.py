@@ -1,6 +1,7 @@
 """The fitted examples' tables of docs/fit.md §5, from the player files themselves (docs/players/).
 
     python -m tools.doctables.fit_examples            # print the tables (markdown)
+    python -m tools.doctables.fit_examples --folder docs/players/F    # the fits of another golfer
 
 Each table is one mode (``*.fit_held.toml``, ``*.fit_optimal.toml``): per player the published number,
 the fitted one and the residual, in the golfer's units (mph, deg, rpm, yd), the five numbers of issue
@@ -31,8 +32,13 @@ GOLF_UNIT = {"speed": "mph", "distance": "yd", "height": "yd", "angle": "deg", "
 FMT = {"rpm": ".0f", "": ".3f"}
 
 
-def player_file(name: str, mode: str) -> Path:
-    return ROOT / "docs" / "players" / f"{name}.fit_{mode}.toml"
+#: the folder of each golfer's fits (relative to the repository): B's (the default when issue 28 was done)
+#: at the top of docs/players/, today's default F's in docs/players/F/ (docs/fit.md §8)
+FOLDERS = ("docs/players", "docs/players/F")
+
+
+def player_file(name: str, mode: str, folder: str = FOLDERS[0]) -> Path:
+    return ROOT / folder / f"{name}.fit_{mode}.toml"
 
 
 def read_player(path: Path) -> dict:
@@ -51,8 +57,8 @@ def _cell(x: float, unit: str) -> str:
     return "" if not math.isfinite(x) else f"{x:{FMT.get(unit, '.1f')}}"
 
 
-def table(mode: str, players=PLAYERS) -> str:
-    docs = {n: read_player(player_file(n, mode)) for n in players if player_file(n, mode).exists()}
+def table(mode: str, players=PLAYERS, folder: str = FOLDERS[0]) -> str:
+    docs = {n: read_player(player_file(n, mode, folder)) for n in players if player_file(n, mode, folder).exists()}
     if not docs:
         return ""
     head = "| quantity | unit | " + " | ".join(f"{LABEL[n]} published | fitted | residual" for n in docs) + " |"
@@ -93,13 +99,17 @@ def table(mode: str, players=PLAYERS) -> str:
     return "\n".join(out)
 
 
-def markdown() -> str:
-    return "\n\n".join(f"**{mode}** (`docs/players/NAME.fit_{mode}.toml`):\n\n{t}"
-                       for mode in MODES if (t := table(mode)))
+def markdown(folder: str = FOLDERS[0]) -> str:
+    return "\n\n".join(f"**{mode}** (`{folder}/NAME.fit_{mode}.toml`):\n\n{t}"
+                       for mode in MODES if (t := table(mode, folder=folder)))
 
 
 def main(argv=None) -> int:
-    print(markdown())
+    argv = list(argv or [])
+    folder = FOLDERS[0]
+    if argv[:1] == ["--folder"] and len(argv) > 1:
+        folder = argv[1].rstrip("/")
+    print(markdown(folder))
     return 0
 
 
