@@ -97,3 +97,31 @@ def test_the_loft_preset_sweeps_driver_lofts_around_the_clubs_own():
     assert values[2] == pytest.approx(club_loft, abs=1e-6)
     assert [math.degrees(v) for v in (values[0], values[-1])] == pytest.approx([7.5, 13.5], abs=1e-4)
     assert all(b > a for a, b in zip(values, values[1:]))
+
+
+F_STUDIES = sorted((ROOT / "docs" / "players" / "F" / "studies").glob("*/study.csv"))
+
+
+@pytest.mark.parametrize("csv_path", F_STUDIES, ids=[p.parent.name for p in F_STUDIES])
+def test_docs_fitted_players_study_tables_are_the_study_files(csv_path):
+    """docs/fit.md §8's club-study tables are tools/doctables/fit_studies.py's from each study's own
+    study.csv (not typed by hand)."""
+    from tools.doctables import fit_studies
+    assert fit_studies.table(csv_path.parent) in (ROOT / "docs" / "fit.md").read_text()
+
+
+def test_the_fit_studies_table_is_the_study_csvs_numbers(tmp_path):
+    """fit_studies reads the design points only (not the noise starts), in factor order, and bolds the
+    largest re-optimised carry: on a hand-made study.csv."""
+    from tools.doctables import fit_studies
+    cols = ["point", "role", "club.loft_rad", "opt_carry_m", "opt_launch_angle_deg", "opt_backspin_rpm",
+            "opt_attack_angle_deg", "same_carry_m"]
+    rows = [["p1", "point", "0.2", "200", "15", "3000", "5", "199"],
+            ["p0", "point", "0.1", "210", "16", "2500", "-1", "208"],
+            ["n1", "noise", "0.1", "999", "0", "0", "0", "0"]]
+    (tmp_path / "study.csv").write_text("\n".join(",".join(r) for r in [cols, *rows]) + "\n")
+    t = fit_studies.table(tmp_path).splitlines()
+    assert t[0] == "| loft | 5.7° | 11.5° |"                  # 0.1 and 0.2 rad in degrees, ascending
+    assert t[2] == "| carry re-optimised (m) | **210.0** | 200.0 |"
+    assert t[3] == "| launch (°), backspin (rpm), attack (°) | 16.0, 2500, -1.0 | 15.0, 3000, +5.0 |"
+    assert t[4] == "| carry same swing (m) | 208.0 | 199.0 |"
