@@ -125,3 +125,11 @@ def test_the_fit_studies_table_is_the_study_csvs_numbers(tmp_path):
     assert t[2] == "| carry re-optimised (m) | **210.0** | 200.0 |"
     assert t[3] == "| launch (°), backspin (rpm), attack (°) | 16.0, 2500, -1.0 | 15.0, 3000, +5.0 |"
     assert t[4] == "| carry same swing (m) | 208.0 | 199.0 |"
+
+
+def test_docs_held_scan_on_f_is_the_scans_output():
+    """docs/fit.md §8's held-timing scan is tools/doctables/fit_scan.py's on today's default golfer
+    (eleven swings, ~1.6 s CPU): the page shows the code's numbers."""
+    from tools.doctables import fit_scan
+    t = fit_scan.table(fit_scan.scan(fit_scan.DEFAULT_FACTORS))
+    assert t in (ROOT / "docs" / "fit.md").read_text()
