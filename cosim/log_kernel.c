@@ -124,6 +124,26 @@ static uint8_t *put_varint(uint8_t *o, uint64_t v) {
     return o;
 }
 
+/* One message's items (lk_compose, lk_compose_rows): for every item e, the length-delimited field `tag`
+ * holding the head (lh bytes) and then item e's template with the doubles v[j], j in val_off[e] ..
+ * val_off[e + 1], written at the template's positions dpos[j] (absolute in tpl); returns the end. */
+static uint8_t *put_items(uint8_t *o, const uint8_t *head, uint64_t lh, const double *v, uint64_t n_items,
+                          uint64_t tag, const uint8_t *tpl, const int64_t *tpl_off, const int64_t *dpos,
+                          const int64_t *val_off) {
+    for (uint64_t e = 0; e < n_items; e++) {
+        int64_t t0 = tpl_off[e], t1 = tpl_off[e + 1];
+        *o++ = (uint8_t)tag;
+        o = put_varint(o, lh + (uint64_t)(t1 - t0));
+        memcpy(o, head, lh);
+        o += lh;
+        memcpy(o, tpl + t0, (size_t)(t1 - t0));
+        for (int64_t j = val_off[e]; j < val_off[e + 1]; j++)
+            memcpy(o + (dpos[j] - t0), v + j, 8);
+        o += t1 - t0;
+    }
+    return o;
+}
+
 /* n messages of a fixed layout (mcap_layout.Composer): message i is, for every item e in turn, the
  * length-delimited field `tag` holding head i (heads + head_off[i], head_len[i] bytes) and then item
  * e's template (tpl + tpl_off[e] .. tpl_off[e + 1]) with the doubles vals[i * nv + j], j in
@@ -137,19 +157,7 @@ EXPORT uint64_t lk_compose(uint64_t n, const uint8_t *heads, const int64_t *head
         out_off[i] = (int64_t)(o - out);
         const uint8_t *h = heads + head_off[i];
         uint64_t lh = (uint64_t)head_len[i];
-        const double *v = vals + i * nv;
-        for (uint64_t e = 0; e < n_items; e++) {
-            int64_t t0 = tpl_off[e], t1 = tpl_off[e + 1];
-            *o++ = (uint8_t)tag;
-            o = put_varint(o, lh + (uint64_t)(t1 - t0));
-            memcpy(o, h, lh);
-            o += lh;
-            uint8_t *body = o;
-            memcpy(body, tpl + t0, (size_t)(t1 - t0));
-            for (int64_t j = val_off[e]; j < val_off[e + 1]; j++)
-                memcpy(body + (dpos[j] - t0), v + j, 8);
-            o += t1 - t0;
-        }
+        o = put_items(o, h, lh, vals + i * nv, n_items, tag, tpl, tpl_off, dpos, val_off);
     }
     out_off[n] = (int64_t)(o - out);
     return (uint64_t)(o - out);
@@ -442,17 +450,7 @@ EXPORT uint64_t lk_compose_rows(uint64_t n, const int64_t *lt, uint64_t stamp_ta
         if ((uint64_t)(o - out) + n_items * (11 + lh) + tpl_size > cap)
             return UINT64_MAX;
         out_off[i] = (int64_t)(o - out);
-        for (uint64_t e = 0; e < n_items; e++) {
-            int64_t t0 = tpl_off[e], t1 = tpl_off[e + 1];
-            *o++ = (uint8_t)tag;
-            o = put_varint(o, lh + (uint64_t)(t1 - t0));
-            memcpy(o, head, lh);
-            o += lh;
-            memcpy(o, tpl + t0, (size_t)(t1 - t0));
-            for (int64_t j = val_off[e]; j < val_off[e + 1]; j++)
-                memcpy(o + (dpos[j] - t0), v + j, 8);
-            o += t1 - t0;
-        }
+        o = put_items(o, head, lh, v, n_items, tag, tpl, tpl_off, dpos, val_off);
     }
     out_off[n] = (int64_t)(o - out);
     return (uint64_t)(o - out);

@@ -167,18 +167,6 @@ def metadata_record(name: str, data: dict[str, str]) -> bytes:
     return rec
 
 
-def _metadata_record(name: str, data: dict[str, str]) -> bytes:
-    pk = struct.Struct("<I").pack
-    parts = []
-    for k, v in data.items():
-        kb, vb = k.encode(), v.encode()
-        parts += (pk(len(kb)), kb, pk(len(vb)), vb)
-    body = b"".join(parts)
-    nb = name.encode()
-    return b"".join((struct.pack("<BQI", Opcode.METADATA, 4 + len(nb) + 4 + len(body), len(nb)), nb,
-                     pk(len(body)), body))
-
-
 def _str(value: str) -> bytes:
     b = value.encode()
     return struct.pack("<I", len(b)) + b
@@ -188,6 +176,11 @@ def _str_map(data: dict[str, str]) -> bytes:
     """A map<string, string>: its u32 byte length, then each key and value u32-prefixed."""
     body = b"".join(_str(k) + _str(v) for k, v in data.items())
     return struct.pack("<I", len(body)) + body
+
+
+def _metadata_record(name: str, data: dict[str, str]) -> bytes:
+    body = _str(name) + _str_map(data)
+    return struct.pack("<BQ", Opcode.METADATA, len(body)) + body
 
 
 def schema_record(sid: int, name: str, encoding: str, data: bytes) -> bytes:
