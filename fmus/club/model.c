@@ -49,6 +49,7 @@ static const ClubDyn *dynamics(ModelInstance *m, const double *x, double Rg[9])
         memcmp(c->dyn_wind, wind, sizeof c->dyn_wind) == 0)
         return &c->dyn;
     club_dynamics(&c->p, &c->w, x + X_R, Rg, x + X_V, x + X_W, x + X_F, x + X_F + nq, wind, &c->dyn);
+    club_factor(&c->dyn);
     memcpy(c->dyn_x, x, sizeof(double) * (size_t)nx);
     memcpy(c->dyn_wind, wind, sizeof c->dyn_wind);
     c->dyn_valid = 1;

@@ -868,55 +868,59 @@ static void chol_solve(int n, const double L[NQ][NQ], double *x)
     }
 }
 
+void club_factor(ClubDyn *d)
+{
+    d->factored = cholesky(d->nq, (const double(*)[NQ])d->M_ff, d->L) == 0 ? 1 : -1;
+}
+
 void club_condense(const ClubDyn *d, double M_eff[6][6], double W0[6])
 {
     int nq = d->nq;
-    double L[NQ][NQ];
-    if (cholesky(nq, d->M_ff, L) != 0) {
+    if (d->factored != 1) {
         for (int a = 0; a < 6; a++) {
             W0[a] = NAN;
             for (int b = 0; b < 6; b++) M_eff[a][b] = NAN;
         }
         return;
     }
-    /* X = M_ff^-1 [M_fr | h_f] */
-    double X[7][NQ];
+    /* with M_ff = L L^T: Y = L^-1 [M_fr | h_f] (forward substitution only), and
+     * M_eff = M_rr - M_rf M_ff^-1 M_fr = M_rr - Y_r^T Y_r (symmetric by construction),
+     * W0 = h_r - M_rf M_ff^-1 h_f = h_r - Y_r^T y_h */
+    double Y[7][NQ];
     for (int c = 0; c < 7; c++) {
-        for (int i = 0; i < nq; i++) X[c][i] = c < 6 ? d->M_rf[c][i] : d->h_f[i];
-        chol_solve(nq, (const double(*)[NQ])L, X[c]);
+        const double *b = c < 6 ? d->M_rf[c] : d->h_f;
+        double *y = Y[c];
+        for (int i = 0; i < nq; i++) {
+            double s = b[i];
+            for (int k = 0; k < i; k++) s -= d->L[i][k] * y[k];
+            y[i] = s / d->L[i][i];
+        }
     }
     for (int a = 0; a < 6; a++) {
-        for (int b = 0; b < 6; b++) {
+        for (int b = 0; b <= a; b++) {
             double s = 0;
-            for (int i = 0; i < nq; i++) s += d->M_rf[a][i] * X[b][i];
-            M_eff[a][b] = d->M_rr[a][b] - s;
+            for (int i = 0; i < nq; i++) s += Y[a][i] * Y[b][i];
+            M_eff[a][b] = M_eff[b][a] = d->M_rr[a][b] - s;
         }
         double s = 0;
-        for (int i = 0; i < nq; i++) s += d->M_rf[a][i] * X[6][i];
+        for (int i = 0; i < nq; i++) s += Y[a][i] * Y[6][i];
         W0[a] = d->h_r[a] - s;
     }
-    /* exact symmetry */
-    for (int a = 0; a < 6; a++)
-        for (int b = 0; b < a; b++) {
-            double s = 0.5 * (M_eff[a][b] + M_eff[b][a]);
-            M_eff[a][b] = s; M_eff[b][a] = s;
-        }
 }
 
 void club_elastic_accel(const ClubDyn *d, const double a[6], double *fdd)
 {
     int nq = d->nq;
-    double L[NQ][NQ];
     for (int i = 0; i < nq; i++) {
         double s = d->h_f[i];
         for (int c = 0; c < 6; c++) s += d->M_rf[c][i] * a[c];
         fdd[i] = -s;
     }
-    if (cholesky(nq, d->M_ff, L) != 0) {
+    if (d->factored != 1) {
         for (int i = 0; i < nq; i++) fdd[i] = NAN;
         return;
     }
-    chol_solve(nq, (const double(*)[NQ])L, fdd);
+    chol_solve(nq, (const double(*)[NQ])d->L, fdd);
 }
 
 /* ------------------------------------------------------------------------------------------- */

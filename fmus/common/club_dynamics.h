@@ -140,6 +140,8 @@ typedef struct ClubDyn {
     double M_rf[6][CLUB_MAX_Q];      /* M_fr a + M_ff fdd + h_f = 0 ; M_fr = M_rf^T */
     double M_ff[CLUB_MAX_Q][CLUB_MAX_Q];
     double h_r[6], h_f[CLUB_MAX_Q];
+    int factored;                    /* club_factor: 1 L holds M_ff's Cholesky factor, -1 M_ff not SPD */
+    double L[CLUB_MAX_Q][CLUB_MAX_Q];
 } ClubDyn;
 
 /* a = [grip linear acceleration; grip angular acceleration], global.
@@ -152,6 +154,11 @@ void club_dynamics(const ClubParams *p, const ClubWork *w, const double grip_r[3
 
 /* Effective interface inertia and wrench: M_eff = M_rr - M_rf M_ff^-1 M_fr,
  * W0 = h_r - M_rf M_ff^-1 h_f, so that W = M_eff a + W0. */
+/* M_ff's Cholesky factor into d->L (d->factored), once per club_dynamics result: club_condense and
+ * club_elastic_accel use it, so both solve with the same factor (and the FMU computes it once for a
+ * derivative and the outputs at the same state). */
+void club_factor(ClubDyn *d);
+
 void club_condense(const ClubDyn *d, double M_eff[6][6], double W0[6]);
 
 /* fdd = -M_ff^-1 (M_fr a + h_f) */

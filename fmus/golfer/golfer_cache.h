@@ -4,7 +4,7 @@
  * inputs it was computed from. The outputs after a communication step are at the time, state and
  * inputs of the integrator's last stage (FSAL: f at the new point), so they reuse that evaluation
  * instead of repeating it; any other (t, x, inputs) is evaluated afresh, so the results are the
- * same doubles either way. */
+ * same doubles either way. The parameters (p) are gathered once per validation, not per evaluation. */
 #ifndef GOLFER_CACHE_H
 #define GOLFER_CACHE_H
 #include "golfer_dynamics.h"

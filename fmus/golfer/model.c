@@ -43,13 +43,13 @@ static const GolferCache *evaluate(ModelInstance *m, double t, const double *x)
     int j;
     if (!m->cache_valid) {          /* a parameter was set, reset, initialization, set-state */
         c->valid = 0;
+        params(m, &c->p);           /* the parameters stay until then */
         m->cache_valid = 1;
     }
     if (c->valid && memcmp(&c->t, &t, sizeof t) == 0 && memcmp(c->x, x, sizeof c->x) == 0 &&
         memcmp(c->club_M, &r->club_M[0][0], sizeof c->club_M) == 0 &&
         memcmp(c->club_W0, r->club_W0, sizeof c->club_W0) == 0)
         return c;
-    params(m, &c->p);
     golfer_kinematics(&c->p, x, x + GOLFER_NQ, &c->k);
     c->energy_passive = golfer_torques(&c->p, &c->k, t, x, x + GOLFER_NQ, c->ta, c->tp);
     for (j = 0; j < GOLFER_NQ; j++) c->tau[j] = c->ta[j] + c->tp[j];

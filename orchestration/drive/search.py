@@ -86,21 +86,26 @@ def blend_rotations(R0: np.ndarray, R1: np.ndarray, s: np.ndarray) -> np.ndarray
     form: with R0^T R1 a turn by theta about the unit axis a, (1 - s) I + s R0^T R1 leaves a fixed and
     scales and turns the plane normal to a by ((1 - s) + s cos theta, s sin theta), so its polar factor
     is the turn about a by phi = atan2(s sin theta, (1 - s) + s cos theta) and the result is
-    R0 Rot(a, phi) (Rodrigues). Equal to ``_orthonormal`` of the blend to round-off for rotations
+    R0 Rot(a, phi) = cos phi R0 + sin phi R0 [a]x + (1 - cos phi) (R0 a) a^T (Rodrigues), written out
+    by columns. Equal to ``_orthonormal`` of the blend to round-off for rotations
     (tests/drive/test_search.py); no SVD per candidate."""
-    Q = R0.transpose(0, 2, 1) @ R1                                # R0^T R1 (matmul: 2.4x einsum's speed)
-    w = 0.5 * np.stack([Q[:, 2, 1] - Q[:, 1, 2], Q[:, 0, 2] - Q[:, 2, 0], Q[:, 1, 0] - Q[:, 0, 1]], axis=1)
-    sin_t = np.linalg.norm(w, axis=1)                             # sin theta (theta in [0, pi))
-    cos_t = 0.5 * (Q[:, 0, 0] + Q[:, 1, 1] + Q[:, 2, 2] - 1.0)
+    r0 = np.ascontiguousarray(R0.reshape(-1, 9).T).reshape(3, 3, -1)   # r0[i, j]: (R0)_ij over the n
+    r1 = np.ascontiguousarray(R1.reshape(-1, 9).T).reshape(3, 3, -1)
+    Q = (r0[:, :, None] * r1[:, None, :]).sum(axis=0)             # Q[i, j] = (R0^T R1)_ij
+    wx, wy, wz = 0.5 * (Q[2, 1] - Q[1, 2]), 0.5 * (Q[0, 2] - Q[2, 0]), 0.5 * (Q[1, 0] - Q[0, 1])
+    sin_t = np.sqrt(wx * wx + wy * wy + wz * wz)                  # sin theta (theta in [0, pi))
+    cos_t = 0.5 * (Q[0, 0] + Q[1, 1] + Q[2, 2] - 1.0)
     phi = np.arctan2(s * sin_t, (1.0 - s) + s * cos_t)
-    moving = sin_t > 1e-300
-    a = np.zeros_like(w)
-    a[moving] = w[moving] / sin_t[moving, None]
-    K = np.zeros((len(s), 3, 3))                                  # [a]x
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -a[:, 2], a[:, 1], -a[:, 0]
-    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = a[:, 2], -a[:, 1], a[:, 0]
-    rot = np.eye(3) + np.sin(phi)[:, None, None] * K + (1.0 - np.cos(phi))[:, None, None] * (K @ K)
-    return R0 @ rot
+    inv = np.divide(1.0, sin_t, out=np.zeros_like(sin_t), where=sin_t > 1e-300)   # a = 0: no turn
+    a0, a1, a2 = wx * inv, wy * inv, wz * inv                     # the unit axis
+    c0, c1, c2 = r0[:, 0], r0[:, 1], r0[:, 2]                     # R0's columns, (3, n)
+    c, sn = np.cos(phi), np.sin(phi)
+    ra = (1.0 - c) * (c0 * a0 + c1 * a1 + c2 * a2)                # (1 - cos phi) R0 a
+    out = np.empty_like(r0)
+    out[:, 0] = c * c0 + sn * (c1 * a2 - c2 * a1) + ra * a0       # R0 [a]x e_j = R0 (a x e_j)
+    out[:, 1] = c * c1 + sn * (c2 * a0 - c0 * a2) + ra * a1
+    out[:, 2] = c * c2 + sn * (c0 * a1 - c1 * a0) + ra * a2
+    return np.ascontiguousarray(out.reshape(9, -1).T).reshape(-1, 3, 3)
 
 
 def dense_candidates(tr: SwingTrace, ball_radius_m: float, spacing_m: float = CANDIDATE_SPACING_M,
@@ -123,9 +128,11 @@ def dense_candidates(tr: SwingTrace, ball_radius_m: float, spacing_m: float = CA
     travel = np.linalg.norm(tr.face_r[ks + 1] - tr.face_r[ks], axis=1)
     n_sub = np.maximum(1, np.ceil(travel / spacing_m).astype(int))
     k = np.repeat(ks, n_sub)                                       # interval of each candidate
-    s = np.concatenate([np.arange(n) / n for n in n_sub])[:, None]  # position within it, [0, 1)
+    first = np.repeat(np.cumsum(n_sub) - n_sub, n_sub)              # each candidate's interval's first
+    s = ((np.arange(len(k)) - first) / np.repeat(n_sub, n_sub))[:, None]  # position within it, [0, 1)
     dt = (tr.t[k + 1] - tr.t[k])[:, None]
-    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+    s2, s3 = s**2, s**3
+    h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2
 
     def herm(p, v0, v1):
         return h00 * p[k] + h10 * dt * v0 + h01 * p[k + 1] + h11 * dt * v1

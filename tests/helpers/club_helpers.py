@@ -69,6 +69,7 @@ size_t h_sizeof_out(void) { return sizeof(ClubOut); }
 void h_dyn(const double *g, const double *f, const double *fd, const double *wind, ClubDyn *d)
 {
     club_dynamics(&P, &W, g, g + 3, g + 12, g + 15, f, fd, wind, d);
+    club_factor(d);       /* as the club FMU does: club_condense and club_elastic_accel use the factor */
 }
 void h_condense(const ClubDyn *d, double *Meff, double *W0)
 {
@@ -107,7 +108,9 @@ class ClubDyn(ctypes.Structure):
                 ("M_rf", ctypes.c_double * (6 * MAXQ)),
                 ("M_ff", ctypes.c_double * (MAXQ * MAXQ)),
                 ("h_r", ctypes.c_double * 6),
-                ("h_f", ctypes.c_double * MAXQ)]
+                ("h_f", ctypes.c_double * MAXQ),
+                ("factored", ctypes.c_int),
+                ("L", ctypes.c_double * (MAXQ * MAXQ))]
 
 
 class ClubOut(ctypes.Structure):
