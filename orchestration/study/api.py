@@ -173,6 +173,24 @@ def _resolve(c: StudyConfig) -> None:
         c.sim_length_s = SWING_MAX_S
 
 
+def resume_differences(old_settings: dict, settings: dict, old_params: dict, params: dict,
+                       old_models: dict | None, models: dict) -> list[str]:
+    """What makes a study folder another study than the one asked to resume, in words: the models' builds
+    (FMU GUIDs, which digest their sources) first, then the settings and the fixed parameters that differ."""
+    out = []
+    if old_models != models:
+        old_models = old_models or {}
+        changed = [f"{c} {old_models.get(c, 'none')} -> {models.get(c, 'none')}"
+                   for c in sorted(set(old_models) | set(models)) if old_models.get(c) != models.get(c)]
+        out.append("the FMUs were rebuilt from other sources since: " + ", ".join(changed))
+    keys = [k for k in sorted(set(old_settings) | set(settings)) if old_settings.get(k) != settings.get(k)]
+    if keys:
+        out.append("other settings: " + ", ".join(f"{k} {old_settings.get(k)!r} -> {settings.get(k)!r}" for k in keys))
+    if old_params != params:
+        out.append("other fixed parameters (--params/--set)")
+    return out
+
+
 def run(c: StudyConfig, on_progress=None) -> StudyOutcome:
     """The whole study (see the module docstring). StudyError: bad input (one line for the user)."""
     from golfsim.orchestration.drive.logpath import default_log_dir
@@ -225,10 +243,16 @@ def run(c: StudyConfig, on_progress=None) -> StudyOutcome:
             if c.resume:
                 old = read_study_toml(toml_path)
                 old_s = {k: v for k, v in old["study"].items() if k in settings}
-                if old_s != settings or old.get("params", {}) != base or old.get("versions", {}).get("models") != models:
-                    raise StudyError(f"--resume: {toml_path} is another study (other design, settings, golfer or "
-                                     "models); resume it with 'golfsim study --out DIR --resume' alone, or start a new "
-                                     "one in another --out folder")
+                differs = resume_differences(old_s, settings, old.get("params", {}), base,
+                                             old.get("versions", {}).get("models"), models)
+                if differs:
+                    built = differs[0].startswith("the FMUs")
+                    raise StudyError(f"--resume: {toml_path} is another study ({'; '.join(differs)}); "
+                                     + ("its points came from other builds of the models, and one study's points "
+                                        "come from one build: start it afresh with --force, or in another --out folder"
+                                        if built else
+                                        "resume it with 'golfsim study --out DIR --resume' alone, or start a new "
+                                        "one in another --out folder"))
             elif not c.force:
                 raise StudyError(f"--out {out} exists and is not empty: continue it with --resume, choose another "
                                  "folder, or add --force to start afresh (it removes only a study's own files)")

@@ -159,6 +159,23 @@ def test_resume_refuses_another_study(local_study, tmp_path, capsys):
     assert "--resume" in capsys.readouterr().err
 
 
+def test_resume_refuses_a_study_of_another_build_and_says_so(local_study, tmp_path, capsys):
+    """A study folder whose points came from other builds of the FMUs (their GUIDs digest the sources)
+    is not continued: the error names the component and both GUIDs, and does not advise the very
+    command that was refused."""
+    out = tmp_path / "rebuilt"
+    shutil.copytree(local_study, out)
+    toml = out / "study.toml"
+    text = toml.read_text()
+    i = text.index("[versions.models]")
+    line = next(ln for ln in text[i:].splitlines() if ln.startswith("golfer = "))
+    toml.write_text(text.replace(line, 'golfer = "{00000000-0000-5000-8000-000000000000}"'))
+    assert main(["study", "--out", str(out), "--resume", "--quiet", "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "rebuilt" in err and "golfer {00000000-0000-5000-8000-000000000000} -> {" in err
+    assert "--resume' alone" not in err and "--force" in err
+
+
 def test_dask_scheduler_gives_the_local_result(local_study, tmp_path):
     from distributed import LocalCluster
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
