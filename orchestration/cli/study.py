@@ -78,27 +78,33 @@ def config_from_args(a):
                        resume=a.resume, force=a.force, allow_large=a.allow_large, command=argv_text)
 
 
-def _bars(total_jobs: int, max_evals: int):
-    from tqdm import tqdm
-    pbar = tqdm(total=total_jobs, unit="point", file=sys.stderr, position=0, desc="study points", dynamic_ncols=True)
-    ebar = tqdm(total=total_jobs * max_evals, unit="eval", file=sys.stderr, position=1, desc="evaluations",
-                dynamic_ncols=True, smoothing=0.05)
+def _bars():
+    """The progress bars, drawn from the study's first progress report on (not before its checks: a
+    refused --resume or a bad --out prints its one line alone); the list is filled then, for closing."""
+    bars: list = []
 
     def on_progress(st) -> None:
+        if not bars:
+            from tqdm import tqdm
+            bars.append(tqdm(total=len(st.design.jobs), unit="point", file=sys.stderr, position=0, desc="study points",
+                             dynamic_ncols=True))
+            bars.append(tqdm(total=len(st.design.jobs) * st.max_evals, unit="eval", file=sys.stderr, position=1,
+                             desc="evaluations", dynamic_ncols=True, smoothing=0.05))
+        pbar, ebar = bars
         pbar.total = len(st.design.jobs)
         ebar.total = len(st.design.jobs) * st.max_evals
         pbar.update(len(st.results) - pbar.n)
         ebar.update(sum(st.evals.values()) - ebar.n)
         running = [n for n in st.runs if n not in st.results]
         pbar.set_postfix({"running": ",".join(running[-3:])}, refresh=False)
-    return [pbar, ebar], on_progress
+    return bars, on_progress
 
 
 def cmd_study(a) -> int:
     from golfsim.orchestration import study
     from golfsim.orchestration.errors import UsageError
     config = config_from_args(a)
-    bars, on_progress = ([], None) if a.quiet else _bars(1, config.max_evals)
+    bars, on_progress = ([], None) if a.quiet else _bars()
     try:
         outcome = study.run(config, on_progress)
     except study.StudyError as e:
