@@ -170,8 +170,9 @@ def test_resume_refuses_a_study_of_another_build_and_says_so(local_study, tmp_pa
     i = text.index("[versions.models]")
     line = next(ln for ln in text[i:].splitlines() if ln.startswith("golfer = "))
     toml.write_text(text.replace(line, 'golfer = "{00000000-0000-5000-8000-000000000000}"'))
-    assert main(["study", "--out", str(out), "--resume", "--quiet", "--workers", "1"]) == 2
+    assert main(["study", "--out", str(out), "--resume", "--workers", "1"]) == 2    # with its progress bars on
     err = capsys.readouterr().err
+    assert err.strip().count("\n") == 0, err        # the error's one line: no bar drawn before the refusal
     assert "rebuilt" in err and "golfer {00000000-0000-5000-8000-000000000000} -> {" in err
     assert "--resume' alone" not in err and "--force" in err
 
