@@ -225,6 +225,14 @@ def models_of(session) -> dict[str, str]:
     return {name: f.guid for name, f in session.fmus.items()}
 
 
+def rebuilt(old: dict | None, new: dict | None) -> str:
+    """The components whose FMU build differs between two ``models_of`` maps, in words ("" if none):
+    "golfer {GUID} -> {GUID}, ..." (a GUID digests the model's sources)."""
+    old, new = old or {}, new or {}
+    return ", ".join(f"{c} {old.get(c, 'none')} -> {new.get(c, 'none')}"
+                     for c in sorted(set(old) | set(new)) if old.get(c) != new.get(c))
+
+
 def evaluate_in(session, params: dict) -> dict:
     out = session.evaluate(params).as_dict()
     out["models"] = models_of(session)

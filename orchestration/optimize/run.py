@@ -262,6 +262,12 @@ class Run:
         if isinstance(head.get("version"), int) and head["version"] != CHECKPOINT_VERSION:
             raise ProblemError(f"--resume: the checkpoint {self.checkpoint} has format version {head['version']}, this "
                                f"golfsim writes version {CHECKPOINT_VERSION}: start afresh without --resume")
+        if head.get("fingerprint") != self.fingerprint and "models" in head and self.models is not None \
+                and (head["models"] or None) != self.models:
+            from golfsim.orchestration.optimize.pool import rebuilt
+            raise ProblemError(f"--resume: the checkpoint {self.checkpoint} was written by other builds of the models "
+                               f"({rebuilt(head['models'], self.models)}), and one run's evaluations come from one "
+                               "build: start afresh with --force (or another --checkpoint)")
         if head.get("version") != CHECKPOINT_VERSION or head.get("fingerprint") != self.fingerprint:
             raise ProblemError(f"--resume: the checkpoint {self.checkpoint} is from another problem (other variables, "
                                "bounds, parameters, models, method, seed, starting point or settings); start without "

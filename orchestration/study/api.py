@@ -177,12 +177,10 @@ def resume_differences(old_settings: dict, settings: dict, old_params: dict, par
                        old_models: dict | None, models: dict) -> list[str]:
     """What makes a study folder another study than the one asked to resume, in words: the models' builds
     (FMU GUIDs, which digest their sources) first, then the settings and the fixed parameters that differ."""
+    from golfsim.orchestration.optimize.pool import rebuilt
     out = []
     if old_models != models:
-        old_models = old_models or {}
-        changed = [f"{c} {old_models.get(c, 'none')} -> {models.get(c, 'none')}"
-                   for c in sorted(set(old_models) | set(models)) if old_models.get(c) != models.get(c)]
-        out.append("the FMUs were rebuilt from other sources since: " + ", ".join(changed))
+        out.append("the FMUs were rebuilt from other sources since: " + rebuilt(old_models, models))
     keys = [k for k in sorted(set(old_settings) | set(settings)) if old_settings.get(k) != settings.get(k)]
     if keys:
         out.append("other settings: " + ", ".join(f"{k} {old_settings.get(k)!r} -> {settings.get(k)!r}" for k in keys))

@@ -340,3 +340,17 @@ def test_a_checkpoint_from_another_problem_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert "from another problem" in err and len(err.splitlines()) == 1
 
+
+def test_a_checkpoint_of_other_model_builds_says_which(tmp_path, capsys):
+    """A checkpoint written by other builds of the FMUs (their GUIDs in its header) is refused naming
+    the component and both GUIDs; the advice is to start afresh, not to give the checkpoint's settings."""
+    ckpt = tmp_path / "rebuilt.ckpt.json"
+    from golfsim.orchestration.optimize.run import CHECKPOINT_VERSION
+    old = "{00000000-0000-5000-8000-000000000000}"
+    ckpt.write_text(json.dumps({"version": CHECKPOINT_VERSION, "fingerprint": "0123456789abcdef",
+                                "models": {"golfer": old}}) + "\n")
+    code = main(_optimize_argv(tmp_path / "r.toml", "--resume", "--checkpoint", str(ckpt)))
+    assert code == 2
+    err = capsys.readouterr().err.strip()
+    assert f"golfer {old} -> {{" in err and "--force" in err and len(err.splitlines()) == 1, err
+
