@@ -313,6 +313,17 @@ static uint64_t next_text(const uint8_t *text, uint64_t text_len, uint64_t *at) 
     return e - a;
 }
 
+/* The next of the space-separated sim_time_s texts (at most 64 bytes) as the field put_sim_time writes;
+ * NULL when the texts have run out or one is too long. */
+static uint8_t *put_next_sim_time(uint8_t *o, const uint8_t *text, uint64_t text_len, uint64_t *at) {
+    if (*at > text_len)
+        return NULL;
+    uint64_t start = *at, len = next_text(text, text_len, at);
+    if (len > 64)
+        return NULL;
+    return put_sim_time(o, text + start, len);
+}
+
 /* The value programs' operations (mcap_layout.ValueProgram): each writes the next doubles of a row */
 enum { OP_COPY = 0,      /* col: the row's value in column col */
        OP_QUAT = 1,      /* c0..c8: the quaternion (x, y, z, w) of the rotation matrix in those columns */
@@ -435,12 +446,9 @@ EXPORT uint64_t lk_compose_rows(uint64_t n, const int64_t *lt, uint64_t stamp_ta
         }
         uint8_t *h = put_stamp(head, (uint64_t)lt[prog ? r : (int64_t)i], (uint8_t)stamp_tag);
         if (text) {
-            if (at > text_len)
+            h = put_next_sim_time(h, text, text_len, &at);
+            if (!h)
                 return UINT64_MAX;
-            uint64_t start = at, len = next_text(text, text_len, &at);
-            if (len > 64)
-                return UINT64_MAX;
-            h = put_sim_time(h, text + start, len);
         } else if (prog && to_string) {
             h = put_sim_time_repr(h, vals[r * row_stride], to_string, mem_free);
             if (!h)
@@ -473,12 +481,9 @@ EXPORT uint64_t lk_trail(uint64_t m, const int64_t *sel, const int64_t *lt, cons
     for (uint64_t j = 0; j < m; j++) {
         uint8_t *h = put_stamp(meta, (uint64_t)lt[sel[j]], 0x0a);
         if (text) {
-            if (at > text_len)
+            h = put_next_sim_time(h, text, text_len, &at);
+            if (!h)
                 return UINT64_MAX;
-            uint64_t start = at, len = next_text(text, text_len, &at);
-            if (len > 64)
-                return UINT64_MAX;
-            h = put_sim_time(h, text + start, len);
         } else {
             h = to_string ? put_sim_time_repr(h, times[sel[j] * t_stride], to_string, mem_free) : NULL;
             if (!h)
