@@ -241,10 +241,10 @@ def run(c: StudyConfig, on_progress=None) -> StudyOutcome:
             if c.resume:
                 old = read_study_toml(toml_path)
                 old_s = {k: v for k, v in old["study"].items() if k in settings}
-                differs = resume_differences(old_s, settings, old.get("params", {}), base,
-                                             old.get("versions", {}).get("models"), models)
+                old_models = old.get("versions", {}).get("models")
+                differs = resume_differences(old_s, settings, old.get("params", {}), base, old_models, models)
                 if differs:
-                    built = differs[0].startswith("the FMUs")
+                    built = old_models != models
                     raise StudyError(f"--resume: {toml_path} is another study ({'; '.join(differs)}); "
                                      + ("its points came from other builds of the models, and one study's points "
                                         "come from one build: start it afresh with --force, or in another --out folder"
